@@ -1,0 +1,193 @@
+"""Two numeric namespaces for the exact solvers' kernels, and 3-vectors as component tuples.
+
+The kernels are written once, in terms of Python operators and the functions of an
+``ops`` namespace.  :data:`SCALAR` runs them on Python floats through :mod:`math` (one
+pose in tens of microseconds, with none of numpy's per-call overhead); :data:`ARRAY`
+runs the same code on numpy arrays of any shape (a million poses per call).  A 3-vector
+is a tuple ``(x, y, z)`` of floats or of equally shaped arrays, so every operation is
+an elementwise ufunc over contiguous arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+Vec = tuple[Any, Any, Any]
+
+
+class _Scalar:
+    """``ops`` on Python floats and bools."""
+
+    sqrt = staticmethod(math.sqrt)
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+    atan2 = staticmethod(math.atan2)
+    hypot = staticmethod(math.hypot)
+    floor = staticmethod(math.floor)
+    maximum = staticmethod(max)
+    minimum = staticmethod(min)
+    is_array = False
+
+    @staticmethod
+    def acos_clip(x):
+        return math.acos(-1.0 if x < -1.0 else 1.0 if x > 1.0 else x)
+
+    @staticmethod
+    def where(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def and_(a, b, *more):
+        return a and b and all(more)
+
+    @staticmethod
+    def or_(a, *more):
+        return a or any(more)
+
+    @staticmethod
+    def not_(cond):
+        return not cond
+
+    @staticmethod
+    def div(a, b, default):
+        """``a / b``, or ``default`` where ``b == 0``."""
+        return a / b if b != 0.0 else default
+
+    @staticmethod
+    def argmin_valid(costs: Sequence, valids: Sequence):
+        """Index of the least cost among the valid entries (0 if none is valid)."""
+        best, best_cost = 0, math.inf
+        for k, (c, v) in enumerate(zip(costs, valids)):
+            if v and c < best_cost:
+                best, best_cost = k, c
+        return best
+
+    @staticmethod
+    def count(valids: Sequence):
+        return sum(1 for v in valids if v)
+
+    @staticmethod
+    def stack(items: Sequence) -> np.ndarray:
+        """Items (floats or bools) as an array ``(len(items), ...)``."""
+        return np.array(items)
+
+    @staticmethod
+    def choose(index, options: Sequence):
+        return options[index]
+
+
+class _Array:
+    """``ops`` on numpy arrays (all of one broadcast shape)."""
+
+    sqrt = staticmethod(np.sqrt)
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    atan2 = staticmethod(np.arctan2)
+    hypot = staticmethod(np.hypot)
+    floor = staticmethod(np.floor)
+    maximum = staticmethod(np.maximum)
+    minimum = staticmethod(np.minimum)
+    where = staticmethod(np.where)
+    not_ = staticmethod(np.logical_not)
+    is_array = True
+
+    @staticmethod
+    def acos_clip(x):
+        return np.arccos(np.clip(x, -1.0, 1.0))
+
+    @staticmethod
+    def and_(*conds):
+        out = conds[0]
+        for c in conds[1:]:
+            out = out & c
+        return out
+
+    @staticmethod
+    def or_(*conds):
+        out = conds[0]
+        for c in conds[1:]:
+            out = out | c
+        return out
+
+    @staticmethod
+    def div(a, b, default):
+        zero = b == 0.0
+        return np.where(zero, default, a / np.where(zero, 1.0, b))
+
+    @staticmethod
+    def argmin_valid(costs: Sequence, valids: Sequence):
+        best = np.where(valids[0], costs[0], np.inf)
+        index = np.zeros(np.shape(best), dtype=np.int64)
+        for k in range(1, len(costs)):
+            better = valids[k] & (costs[k] < best)
+            best = np.where(better, costs[k], best)
+            index[better] = k
+        return index
+
+    @staticmethod
+    def count(valids: Sequence):
+        return np.sum(np.broadcast_arrays(*valids), axis=0)
+
+    @staticmethod
+    def stack(items: Sequence) -> np.ndarray:
+        """Items (arrays, or scalars that broadcast) as an array ``(len(items), ...)``."""
+        return np.array(np.broadcast_arrays(*items))
+
+    @staticmethod
+    def choose(index, options: Sequence):
+        return np.choose(index, np.broadcast_arrays(*options))
+
+
+SCALAR = _Scalar()
+ARRAY = _Array()
+
+
+def add(a: Vec, b: Vec) -> Vec:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def sub(a: Vec, b: Vec) -> Vec:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale(s, a: Vec) -> Vec:
+    return (s * a[0], s * a[1], s * a[2])
+
+
+def axpy(s, a: Vec, b: Vec) -> Vec:
+    """``s a + b``."""
+    return (s * a[0] + b[0], s * a[1] + b[1], s * a[2] + b[2])
+
+
+def comb(s, a: Vec, t, b: Vec) -> Vec:
+    """``s a + t b``."""
+    return (s * a[0] + t * b[0], s * a[1] + t * b[1], s * a[2] + t * b[2])
+
+
+def dot(a: Vec, b: Vec):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def norm(o, a: Vec):
+    return o.sqrt(dot(a, a))
+
+
+def unit(o, a: Vec) -> Vec:
+    """``a / |a|``; a zero vector stays zero."""
+    n = norm(o, a)
+    inv = o.div(1.0, n, 0.0)
+    return (a[0] * inv, a[1] * inv, a[2] * inv)
+
+
+def to_array(v: Vec) -> np.ndarray:
+    """A component tuple as an array ``(..., 3)``."""
+    if all(type(c) is float for c in v):
+        return np.array(v)
+    return np.stack(np.broadcast_arrays(*(np.asarray(c, dtype=np.float64) for c in v)), axis=-1)

@@ -1,0 +1,213 @@
+"""The ``dws-nb`` command line: solve and sweep the paper's model, serve the app.
+
+Every command prints to stdout and returns 0 on success; a bad name or value prints one
+line ``dws-nb: error: ...`` naming it on stderr and returns 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from typing import Sequence
+
+import numpy as np
+
+from . import __version__
+from . import paper
+
+#: The most rows one sweep may have.
+MAX_SWEEP_ROWS = 1_000_000
+
+
+class UsageError(ValueError):
+    """A bad command-line value; the message names it."""
+
+
+def parse_range(text: str, name: str) -> np.ndarray:
+    """``START:STOP:STEP`` -> values from START to STOP inclusive (when STOP is on the grid)."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise UsageError(f"{name} must be START:STOP:STEP, got {text!r}")
+    try:
+        start, stop, step = (float(x) for x in parts)
+    except ValueError:
+        raise UsageError(f"{name} must be three numbers START:STOP:STEP, got {text!r}") from None
+    if not all(math.isfinite(v) for v in (start, stop, step)):
+        raise UsageError(f"{name} values must be finite, got {text!r}")
+    if step == 0.0 or (stop - start) * step < 0.0:
+        raise UsageError(f"{name} STEP must be non-zero and go from START towards STOP, got {text!r}")
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if count > MAX_SWEEP_ROWS:
+        raise UsageError(f"{name} gives {count} values; at most {MAX_SWEEP_ROWS} are allowed")
+    return np.round(start + step * np.arange(count), 12)  # 0.1 steps print as 0.1, not 0.30000000000000004
+
+
+def parse_sets(items: Sequence[str]) -> dict[str, float]:
+    """``NAME=VALUE`` pairs -> a dict, checking each name against Table 2."""
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep:
+            raise UsageError(f"--set takes NAME=VALUE, got {item!r}")
+        if name not in paper.PARAMETER_BY_NAME:
+            raise UsageError(f"unknown parameter {name!r} in --set; the Table 2 names are: "
+                             + ", ".join(paper.PARAMETER_NAMES))
+        try:
+            v = float(value)
+        except ValueError:
+            raise UsageError(f"--set {name} needs a number, got {value!r}") from None
+        if not math.isfinite(v):
+            raise UsageError(f"--set {name} must be finite, got {value!r}")
+        out[name] = v
+    return out
+
+
+def _num(x) -> float | None:
+    """A float for JSON, ``None`` (null) where undefined."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _point(v) -> list:
+    return [_num(c) for c in np.asarray(v)]
+
+
+def _assembly_json(a: paper.Assembly) -> dict:
+    return {"unknowns": {n: _num(v) for n, v in a.unknowns.items()},
+            "points": {n: _point(v) for n, v in a.points.items()},
+            "residual": _num(a.residual), "in_domain": a.in_domain, "toggle": a.toggle, "gimbal_lock": a.gimbal}
+
+
+def solve_json(result: paper.PaperSolution, all_solutions: bool, outside: bool) -> dict:
+    """The JSON object ``dws-nb solve`` prints for a scalar result."""
+    out = {
+        "status": result.status,
+        "message": result.message,
+        "n_solutions": int(result.n_solutions),
+        "rule": result.rule,
+        "unknowns": {n: _num(v) for n, v in result.unknowns.items()},
+        "points": {n: _point(v) for n, v in result.points.items()},
+        "residual": _num(result.residual),
+        "angles_unique": bool(result.angles_unique),
+        "params": {n: float(v) for n, v in result.params.items()},
+    }
+    if all_solutions:
+        out["solutions"] = [_assembly_json(a) for a in result.solutions]
+        out["chosen_index"] = result.chosen_index
+    if outside:
+        out["outside"] = [_assembly_json(a) for a in result.outside()]
+    return out
+
+
+def solve_table(result: paper.PaperSolution, all_solutions: bool, outside: bool) -> str:
+    lines = [f"status: {result.status}", f"message: {result.message}",
+             f"residual: {result.residual:.3g} units", "", f"{'unknown':<10} {'rad':>12} {'deg':>10}"]
+    for n, v in result.unknowns.items():
+        lines.append(f"{n:<10} {v:>12.6f} {math.degrees(v):>10.4f}")
+    lines += ["", f"{'point':<10} {'x':>10} {'y':>10} {'z':>10}"]
+    for n, v in result.points.items():
+        lines.append(f"{n:<10} " + " ".join(f"{c:>10.5f}" for c in v))
+    listed = []
+    if all_solutions:
+        listed.append(("solutions in the domain", result.solutions))
+    if outside:
+        listed.append(("assemblies outside the domain", result.outside()))
+    for title, items in listed:
+        lines += ["", f"{title}: {len(items)}"]
+        for k, a in enumerate(items):
+            vals = " ".join(f"{n}={v:.6f}" for n, v in a.unknowns.items())
+            lines.append(f"  [{k}] {vals}  residual={a.residual:.2g}")
+    return "\n".join(lines)
+
+
+SWEEP_COLUMNS = ("beta", "status", "n_solutions", *paper.UNKNOWNS, "residual")
+
+
+def sweep_rows(beta: np.ndarray, params: dict[str, float]) -> list[dict]:
+    """One row per beta with the branch tracked by continuity (see ``paper.sweep_paper``)."""
+    rows = []
+    for r in paper.sweep_paper(beta, params):
+        row = {"beta": float(r.params["beta"]), "status": r.status, "n_solutions": int(r.n_solutions)}
+        row.update({n: _num(v) for n, v in r.unknowns.items()})
+        row["residual"] = _num(r.residual)
+        row["points"] = {n: _point(v) for n, v in r.points.items()}
+        rows.append(row)
+    return rows
+
+
+def rows_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    point_cols = [f"{n}_{c}" for n in paper.POINTS for c in "xyz"]
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*SWEEP_COLUMNS, *point_cols])
+    for row in rows:
+        flat = [row[c] for c in SWEEP_COLUMNS]
+        flat += [c for n in paper.POINTS for c in row["points"][n]]
+        w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in flat])
+    return buf.getvalue()
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="dws-nb", description="Double wishbone suspension kinematics (dws_nb).")
+    ap.add_argument("--version", action="version", version=f"dws-nb {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("solve", help="solve the paper's model at one parameter set")
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a Table 2 parameter (repeatable)")
+    s.add_argument("--all", action="store_true", help="list every solution inside the domain")
+    s.add_argument("--outside", action="store_true", help="also list assemblies outside the paper's domain")
+    s.add_argument("--format", choices=("json", "table"), default="table")
+
+    w = sub.add_parser("sweep", help="sweep the paper's model over beta")
+    w.add_argument("--paper", action="store_true", required=True, help="sweep the paper's model")
+    w.add_argument("--beta", required=True, metavar="START:STOP:STEP", help="beta values (rad), STOP included")
+    w.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    w.add_argument("--format", choices=("csv", "json"), default="csv")
+    return ap
+
+
+#: Options whose value may start with "-" (a negative START), which argparse would
+#: otherwise take for an option.
+RANGE_OPTIONS = ("--beta", "--travel", "--rack")
+
+
+def _join_range_values(argv: Sequence[str]) -> list[str]:
+    out, items = [], list(argv)
+    for k, item in enumerate(items):
+        if k and items[k - 1] in RANGE_OPTIONS and out and out[-1] in RANGE_OPTIONS:
+            out[-1] = f"{out[-1]}={item}"
+        else:
+            out.append(item)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(_join_range_values(sys.argv[1:] if argv is None else argv))
+    try:
+        if args.command == "solve":
+            result = paper.solve_paper(parse_sets(args.set))
+            if args.format == "json":
+                text = json.dumps(solve_json(result, args.all, args.outside), indent=2, allow_nan=False)
+            else:
+                text = solve_table(result, args.all, args.outside)
+        else:
+            params = parse_sets(args.set)
+            if "beta" in params:
+                raise UsageError("beta is swept by --beta; do not also --set it")
+            rows = sweep_rows(parse_range(args.beta, "--beta"), params)
+            text = json.dumps(rows, allow_nan=False) if args.format == "json" else rows_csv(rows)
+    except ValueError as exc:  # UsageError, or the core's own check of a value
+        print(f"dws-nb: error: {exc}", file=sys.stderr)
+        return 2
+    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

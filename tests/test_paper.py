@@ -1,0 +1,260 @@
+import numpy as np
+import pytest
+from scipy.optimize import root
+
+import dws_nb
+from dws_nb import paper
+
+LOWS = np.array([paper.DOMAIN[n][0] for n in paper.UNKNOWNS])
+HIGHS = np.array([paper.DOMAIN[n][1] for n in paper.UNKNOWNS])
+
+
+def _as_vector(unknowns):
+    return np.array([unknowns[n] for n in paper.UNKNOWNS])
+
+
+def test_table2_is_complete_and_in_range():
+    assert len(paper.PARAMETERS) == 22
+    assert paper.BASELINE["beta"] == -0.4 and paper.BASELINE["xRodout"] == 1.8 and paper.BASELINE["tzcuc"] == 2.0
+    for p in paper.PARAMETERS:
+        assert p.low <= p.baseline <= p.high
+        assert (p.low, p.high) in ((-5.0, 5.0), (-np.pi, np.pi))
+
+
+def test_baseline_assembles_with_round_off_residual():
+    r = dws_nb.solve_paper()
+    assert r.status == "ok" and r.n_solutions >= 1
+    assert r.residual < 1e-12
+    for a in r.solutions:
+        assert a.residual < 1e-12
+        assert np.max(np.abs(paper.deqs(r.params, a.unknowns))) < 1e-12  # the literal matrix equations
+        assert paper.in_domain(a.unknowns)
+    assert r.chosen_index == 0
+    # Reference values computed by hand for the baseline: the upper arm is nearly level
+    # (the upright's top must be 1.2 from its base at Ry(-0.4) (2, 1, 0)).
+    assert r.unknowns["beta_cuc"] == pytest.approx(0.0157812728, abs=1e-9)
+    assert r.points["UprightL"] == pytest.approx([2 * np.cos(-0.4), 1.0, -2 * np.sin(-0.4)], abs=1e-15)
+    assert np.linalg.norm(r.points["UprightU"] - r.points["UprightL"]) == pytest.approx(1.2, abs=1e-13)
+
+
+def test_fast_forward_kinematics_matches_the_matrix_chain():
+    r = dws_nb.solve_paper(beta=np.linspace(-0.9, 0.25, 23))
+    g = paper.global_points(r.params, r.unknowns)
+    for name in paper.POINTS:
+        assert np.allclose(g[name], r.points[name], atol=1e-13, equal_nan=True)
+
+
+def test_outside_assemblies_close_but_break_the_domain():
+    r = dws_nb.solve_paper()
+    out = r.outside()
+    assert len(out) >= 1
+    for a in out:
+        assert a.residual < 1e-12 and not a.in_domain
+        assert not paper.in_domain(a.unknowns)
+
+
+def _random_params(rng, spread):
+    ov = {}
+    for p in paper.PARAMETERS:
+        width = (p.high - p.low) * spread
+        ov[p.name] = float(np.clip(p.baseline + rng.uniform(-width, width), p.low, p.high))
+    return ov
+
+
+def test_no_in_domain_solution_escapes_the_exact_solver():
+    """A plain scipy root solve of the literal equations from many starts never finds an
+    in-domain solution that the exact enumeration missed."""
+    rng = np.random.default_rng(20261213)
+    found_by_scipy = 0
+    for trial in range(80):
+        ov = _random_params(rng, 0.04 if trial % 3 else 0.12)
+        res = dws_nb.solve_paper(**ov)
+        exact = np.array([_as_vector(a.unknowns) for a in res.solutions]).reshape(-1, 6)
+        for a in res.solutions:
+            assert a.residual < 1e-10
+        P = paper.resolve_params(**ov)
+
+        def F(x):
+            return paper.deqs(P, dict(zip(paper.UNKNOWNS, x)))
+
+        for _ in range(20):
+            sol = root(F, rng.uniform(LOWS, HIGHS), method="hybr")
+            if not (sol.success and np.max(np.abs(F(sol.x))) < 1e-9):
+                continue
+            x = LOWS + np.mod(sol.x - LOWS, 2 * np.pi)
+            if np.all(x <= HIGHS + 1e-9):
+                found_by_scipy += 1
+                assert exact.size and np.min(np.max(np.abs(exact - x), axis=1)) < 1e-6, (ov, x, exact)
+    assert found_by_scipy > 60  # the cross-check really ran into solutions
+
+
+def test_several_solutions_are_all_returned():
+    rng = np.random.default_rng(5)
+    counts = []
+    for _ in range(150):
+        r = dws_nb.solve_paper(**_random_params(rng, 0.04))
+        counts.append(r.n_solutions)
+        assert len(r.solutions) == r.n_solutions
+        if r.n_solutions > 1:
+            vecs = np.array([_as_vector(a.unknowns) for a in r.solutions])
+            d = np.linalg.norm(vecs[:, None] - vecs[None], axis=-1) + np.eye(len(vecs))
+            assert d.min() > 1e-9  # distinct
+    assert max(counts) >= 2
+
+
+def test_link_lengths_and_hinge_points_are_preserved_over_a_sweep():
+    beta = np.linspace(-0.9, 0.25, 200)
+    r = dws_nb.solve_paper(beta=beta)
+    assert np.all(r.status == "ok")
+    P = r.points
+    dist = lambda a, b: np.linalg.norm(P[a] - P[b], axis=-1)  # noqa: E731
+    assert np.allclose(dist("UCAout", "UCAinF"), np.hypot(2.0, 1.0), atol=1e-12)
+    assert np.allclose(dist("UCAout", "UCAinR"), np.hypot(2.0, 1.0), atol=1e-12)
+    assert np.allclose(dist("UprightU", "UprightL"), 1.2, atol=1e-12)
+    assert np.allclose(dist("UprightS", "UprightL"), np.linalg.norm([0.6, 0.5, 0.0]), atol=1e-12)
+    assert np.allclose(dist("UprightS", "UprightU"), np.linalg.norm([0.6, 0.5, 0.0]), atol=1e-12)
+    assert np.allclose(dist("Rodout", "Rodin"), 1.8, atol=1e-12)
+    for name in ("UCAinF", "UCAinR", "LCAinF", "LCAinR", "Rodin"):  # on the hinge axes / chassis
+        assert np.ptp(P[name], axis=0) == pytest.approx(np.zeros(3), abs=1e-15)
+    assert np.max(r.residual) < 1e-12
+
+
+def test_batch_equals_loop():
+    beta = np.linspace(-1.2, 0.6, 41)
+    batch = dws_nb.solve_paper(beta=beta, xRodout=1.7)
+    for k, b in enumerate(beta):
+        one = dws_nb.solve_paper(beta=float(b), xRodout=1.7)
+        assert one.status == batch.status[k]
+        assert one.n_solutions == batch.n_solutions[k]
+        np.testing.assert_allclose(_as_vector(one.unknowns), [batch.unknowns[n][k] for n in paper.UNKNOWNS],
+                                   atol=1e-14)
+        np.testing.assert_allclose(one.points["UprightS"], batch.points["UprightS"][k], atol=1e-14)
+    assert set(batch.status) == {"ok", "infeasible"}
+
+
+def test_any_parameter_can_be_an_array_and_shapes_broadcast():
+    r = dws_nb.solve_paper(beta=np.array([[-0.4], [-0.3]]), xRodout=np.array([1.7, 1.8, 1.9]))
+    assert r.shape == (2, 3)
+    assert r.points["UCAout"].shape == (2, 3, 3)
+    assert r.all_unknowns.shape == (2, 3, 16, 6)
+    assert len(r.message) == 6
+
+
+def test_continuity_follows_the_previous_solution():
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        ov = _random_params(rng, 0.04)
+        r = dws_nb.solve_paper(**ov)
+        if r.n_solutions > 1:
+            break
+    else:
+        pytest.fail("no parameter set with two in-domain solutions")
+    sols = r.solutions
+    for a in sols:
+        again = dws_nb.solve_paper(**ov, previous=a.unknowns)
+        assert again.rule == "continuity"
+        assert _as_vector(again.unknowns) == pytest.approx(_as_vector(a.unknowns), abs=1e-12)
+    # without a previous solution the rule is the documented one: nearest to all-zero angles
+    norms = [np.linalg.norm(_as_vector(a.unknowns)) for a in sols]
+    assert _as_vector(r.unknowns) == pytest.approx(_as_vector(sols[int(np.argmin(norms))].unknowns))
+
+
+def test_sweep_keeps_one_branch():
+    rows = dws_nb.sweep_paper(np.linspace(-0.9, 0.25, 60))
+    u = np.array([_as_vector(r.unknowns) for r in rows])
+    assert np.max(np.abs(np.diff(u, axis=0))) < 0.1  # no jump between neighbouring rows
+
+
+@pytest.mark.parametrize("overrides, words", [
+    ({"xUprightU": 5.0}, ["upper loop", "too long", "misses by 0.79"]),
+    ({"xUprightU": 0.1}, ["upper loop", "too short"]),
+    ({"xRodout": 0.2}, ["tie-rod loop", "too short", "misses by 1.27"]),
+    ({"xUCAout": 1.99, "yUCAout": 0.85, "yUCAinR": 1.56, "alpha_cuc": -0.1, "gamma_cuc": -0.63, "xLCAout": 1.82,
+      "yLCAout": 1.23, "yLCAinR": 2.49, "txlcu": 2.29, "tylcu": 0.74, "xUprightU": 1.35, "xUprightS": 0.36,
+      "yUprightS": 0.75, "zUprightS": -0.03, "xRodout": 2.06, "txcuc": 0.77, "tycuc": 0.28, "tzcuc": 2.7,
+      "txcr": 0.35, "tycr": 1.9, "tzcr": 1.4, "beta": 0.12}, ["closes only at beta_cuc", "1.009", "outside"]),
+    ({"xUCAout": 2.16, "yUCAout": 0.85, "yUCAinR": 1.95, "alpha_cuc": 0.16, "gamma_cuc": 0.58, "xLCAout": 1.92,
+      "yLCAout": 0.93, "yLCAinR": 2.3, "txlcu": 1.73, "tylcu": 0.91, "xUprightU": 1.46, "xUprightS": 0.77,
+      "yUprightS": 0.53, "zUprightS": 0.2, "xRodout": 0.95, "txcuc": 0.31, "tycuc": -0.29, "tzcuc": 1.5,
+      "txcr": 0.38, "tycr": 2.21, "tzcr": 0.87, "beta": -0.72}, ["both loops close", "gamma_lcu", "outside"]),
+])
+def test_infeasible_inputs_say_which_loop_and_by_how_much(overrides, words):
+    r = dws_nb.solve_paper(**overrides)
+    assert r.status == "infeasible" and r.n_solutions == 0
+    assert np.isnan(r.residual) and all(np.isnan(v) for v in r.unknowns.values())
+    assert np.all(np.isnan(r.points["UCAout"]))
+    for w in words:
+        assert w in r.message
+    assert r.solutions == ()
+
+
+def test_toggle_is_singular_not_a_crash():
+    # bisect on beta to the end of the baseline's travel, where the upper loop toggles
+    lo, hi = 0.25, 0.4
+    assert dws_nb.solve_paper(beta=lo).status == "ok" and dws_nb.solve_paper(beta=hi).status == "infeasible"
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if dws_nb.solve_paper(beta=mid).status == "infeasible" else (mid, hi)
+    r = dws_nb.solve_paper(beta=lo)
+    assert r.status == "singular"
+    assert "toggle" in r.message and "upper loop" in r.message
+    assert r.residual < 1e-10
+    assert dws_nb.solve_paper(beta=lo - 1e-3).n_solutions == 2 * r.n_solutions  # the two roots merged
+
+
+def test_steering_point_on_the_upright_axis_is_singular_when_it_closes():
+    p = paper.resolve_params(yUprightS=0.0, zUprightS=0.0)
+    c_S = dws_nb.solve_paper(yUprightS=0.0, zUprightS=0.0, xRodout=9.0)  # the loop cannot close
+    assert c_S.status == "infeasible"
+    base = dws_nb.solve_paper()
+    u = (base.points["UprightU"] - base.points["UprightL"]) / 1.2
+    S = base.points["UprightL"] + p["xUprightS"] * u
+    length = float(np.linalg.norm(S - base.points["Rodin"]))
+    r = dws_nb.solve_paper(yUprightS=0.0, zUprightS=0.0, xRodout=length)
+    assert r.status == "singular" and "own axis" in r.message
+    assert r.residual < 1e-9
+
+
+def test_gimbal_lock_returns_the_pose_and_says_so():
+    # beta = 0 puts the upright's base at (2, 1, 0) right under UCAout (2, 1, 2) at
+    # beta_cuc = 0: with xUprightU = 2 the upright is vertical, beta_lcu = -pi/2.
+    r = dws_nb.solve_paper(beta=0.0, xUprightU=2.0)
+    assert r.status == "ok"
+    assert not r.angles_unique and "gimbal lock" in r.message
+    assert r.unknowns["beta_lcu"] == pytest.approx(-np.pi / 2, abs=1e-9)
+    for a in r.solutions:
+        assert a.residual < 1e-12 and a.gimbal
+        assert np.max(np.abs(paper.deqs(r.params, a.unknowns))) < 1e-12
+
+
+def test_zero_length_upright_is_reported():
+    r = dws_nb.solve_paper(xUprightU=0.0)
+    assert r.status in ("infeasible", "singular")
+    assert "xUprightU" in r.message
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"bogus": 1.0}, "unknown parameter 'bogus'"),
+    ({"beta": float("nan")}, "parameter 'beta' must be finite"),
+    ({"xRodout": "long"}, "parameter 'xRodout' must be a number"),
+    ({"beta": np.zeros(3), "xRodout": np.ones(4)}, "do not broadcast"),
+    ({"previous": [0.0, 1.0]}, r"previous must have shape \(\.\.\., 6\)"),
+    ({"previous": {"beta_cuc": 0.0}}, "previous must name all six unknowns"),
+])
+def test_bad_input_raises_a_clear_value_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        dws_nb.solve_paper(**kwargs)
+
+
+def test_per_solution_lists_refuse_array_input_with_a_hint():
+    r = dws_nb.solve_paper(beta=np.array([-0.4, -0.3]))
+    with pytest.raises(ValueError, match="n_solutions"):
+        r.solutions
+
+
+def test_inputs_are_not_mutated():
+    beta = np.linspace(-0.5, 0.0, 5)
+    keep = beta.copy()
+    params = {"xRodout": 1.8}
+    dws_nb.solve_paper(params, beta=beta)
+    assert np.array_equal(beta, keep) and params == {"xRodout": 1.8}
