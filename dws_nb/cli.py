@@ -1,4 +1,5 @@
-"""The ``dws-nb`` command line: solve and sweep the paper's model, serve the app.
+"""The ``dws-nb`` command line: solve and sweep the paper's model, sweep and measure hardpoint
+designs (``sweep --design FILE|--preset NAME``, ``metrics``), serve the app.
 
 Every command prints to stdout and returns 0 on success; a bad name or value prints one
 line ``dws-nb: error: ...`` naming it on stderr and returns 2.
@@ -11,14 +12,20 @@ import csv
 import io
 import json
 import math
+import subprocess
 import sys
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from . import __version__
 from . import paper
+from . import design as hp_design
+from . import metrics as hp_metrics
+from .sweep import sweep as sweep_design
 
+NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
 #: The most rows one sweep may have.
 MAX_SWEEP_ROWS = 1_000_000
 
@@ -164,12 +171,96 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--outside", action="store_true", help="also list assemblies outside the paper's domain")
     s.add_argument("--format", choices=("json", "table"), default="table")
 
-    w = sub.add_parser("sweep", help="sweep the paper's model over beta")
-    w.add_argument("--paper", action="store_true", required=True, help="sweep the paper's model")
-    w.add_argument("--beta", required=True, metavar="START:STOP:STEP", help="beta values (rad), STOP included")
-    w.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    w = sub.add_parser("sweep", help="sweep the paper's model over beta, or a hardpoint design over travel and rack")
+    source = w.add_mutually_exclusive_group(required=True)
+    source.add_argument("--paper", action="store_true", help="sweep the paper's model (with --beta)")
+    _design_source(source)
+    w.add_argument("--beta", metavar="START:STOP:STEP", help="paper: beta values (rad), STOP included")
+    w.add_argument("--travel", metavar="START:STOP:STEP",
+                   help="design: wheel-centre travel (mm, + = bump), STOP included")
+    w.add_argument("--rack", metavar="START:STOP:STEP",
+                   help="design: tie_inner displacement along y (mm, + = left), STOP included; default 0. "
+                        "With --travel: every combination, rack-major")
+    w.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="paper: override a parameter")
     w.add_argument("--format", choices=("csv", "json"), default="csv")
+
+    m = sub.add_parser("metrics", help="every output of CONVENTIONS.md at a design's design position")
+    _design_source(m.add_mutually_exclusive_group(required=True))
+    m.add_argument("--format", choices=("json", "table"), default="table")
+    v = sub.add_parser("serve", help="serve the DWS Explorer with Voila and print its address")
+    v.add_argument("--port", type=int, default=8866)
+    v.add_argument("--host", default="127.0.0.1")
+    v.add_argument("--notebook", default=None, help="the explorer notebook (default: the project's own)")
     return ap
+
+
+def explorer_notebook(path: str | None = None) -> Path:
+    """The explorer notebook: ``path``, else ``notebooks/DWS_Explorer.ipynb`` of the source tree
+    this package runs from, else of the current directory."""
+    if path is not None:
+        candidates = [Path(path)]
+    else:
+        candidates = [Path(__file__).resolve().parent.parent / NOTEBOOK, Path.cwd() / NOTEBOOK]
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise UsageError(f"explorer notebook not found (looked at {', '.join(map(str, candidates))}); "
+                     "pass --notebook PATH")
+
+
+def serve(args) -> int:
+    nb = explorer_notebook(args.notebook)
+    cmd = [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={args.port}",
+           f"--Voila.ip={args.host}", "--VoilaConfiguration.preheat_kernel=True",
+           "--VoilaConfiguration.extension_denylist=@jupyter-notebook/lab-extension"]
+    print(f"DWS Explorer: http://{args.host}:{args.port}/  (Ctrl-C stops it)", flush=True)
+    return subprocess.call(cmd, cwd=nb.parent)
+
+
+def _design_source(group) -> None:
+    group.add_argument("--design", metavar="FILE", help="a hardpoint design file (JSON, see CONVENTIONS.md)")
+    group.add_argument("--preset", metavar="NAME", help="a shipped design: " + ", ".join(hp_design.PRESETS))
+
+
+def load_source(args) -> hp_design.Design:
+    """The design named by ``--design FILE`` or ``--preset NAME``."""
+    if args.preset is not None:
+        return hp_design.load_preset(args.preset)
+    try:
+        return hp_design.load_design(args.design)
+    except OSError as exc:
+        raise UsageError(f"cannot read design file {args.design!r}: {exc.strerror or exc}") from None
+
+
+def hardpoint_sweep_text(args) -> str:
+    """``dws-nb sweep --design/--preset``: the sweep table as CSV or JSON."""
+    if args.beta is not None or args.set:
+        raise UsageError("--beta and --set are for --paper; a design is swept with --travel and --rack")
+    if args.travel is None:
+        raise UsageError("--travel START:STOP:STEP is required with --design/--preset (use 0:0:1 for a rack sweep)")
+    travel = parse_range(args.travel, "--travel")
+    rack = parse_range(args.rack, "--rack") if args.rack is not None else np.zeros(1)
+    if travel.size * rack.size > MAX_SWEEP_ROWS:
+        raise UsageError(f"--travel x --rack gives {travel.size * rack.size} rows; at most {MAX_SWEEP_ROWS} are allowed")
+    table = sweep_design(load_source(args), travel, rack)
+    return table.to_json() if args.format == "json" else table.to_csv()
+
+
+def metrics_text(args) -> str:
+    """``dws-nb metrics``: the outputs at the design position, as JSON or a table."""
+    d = load_source(args)
+    row = sweep_design(d, 0.0, 0.0).rows()[0]
+    if args.format == "json":
+        return json.dumps({"design": d.name, "corner": d.corner, **row}, indent=2, allow_nan=False)
+    lines = [f"design: {d.name}", f"corner: {d.corner}", f"status: {row['status']}"]
+    if row["message"]:
+        lines.append(f"message: {row['message']}")
+    lines += ["", f"{'output':<26} {'value':>12} {'unit':<7} definition"]
+    for key in hp_metrics.output_keys(d):
+        v = row[key]
+        text = "undefined" if v is None else f"{0.0 if abs(v) < 1e-9 else v:.6g}"  # round-off shown as 0
+        lines.append(f"{key:<26} {text:>12} {hp_metrics.UNITS[key]:<7} {hp_metrics.HELP[key]}")
+    return "\n".join(lines)
 
 
 #: Options whose value may start with "-" (a negative START), which argparse would
@@ -190,13 +281,23 @@ def _join_range_values(argv: Sequence[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(_join_range_values(sys.argv[1:] if argv is None else argv))
     try:
+        if args.command == "serve":
+            return serve(args)
         if args.command == "solve":
             result = paper.solve_paper(parse_sets(args.set))
             if args.format == "json":
                 text = json.dumps(solve_json(result, args.all, args.outside), indent=2, allow_nan=False)
             else:
                 text = solve_table(result, args.all, args.outside)
+        elif args.command == "metrics":
+            text = metrics_text(args)
+        elif not args.paper:
+            text = hardpoint_sweep_text(args)
         else:
+            if args.travel is not None or args.rack is not None:
+                raise UsageError("--travel and --rack are for --design/--preset; the paper's model is swept with --beta")
+            if args.beta is None:
+                raise UsageError("--beta START:STOP:STEP is required with --paper")
             params = parse_sets(args.set)
             if "beta" in params:
                 raise UsageError("beta is swept by --beta; do not also --set it")

@@ -799,6 +799,29 @@ class PaperSolution:
         poses = closes.any(axis=1) & ~self.valid.reshape(4, 4).any(axis=1)
         return tuple(self._assembly(int(q * 4 + np.argmax(closes[q])), False) for q in np.flatnonzero(poses))
 
+    def display(self) -> "Display":
+        """What to draw for this (scalar) result, as the paper's Figure 3 does.
+
+        The chosen solution when the linkage assembles; otherwise an assembly that closes
+        both loops outside the domain if there is one, else the pose of nearest approach
+        (each arm turned to where it comes closest), whose unclosed joints are listed in
+        ``broken`` as pairs of point names with the gap between them.
+        """
+        self._require_scalar("display")
+        if self.n_solutions:
+            return Display(self.points, ())
+        closes = self.closes
+        if closes.any():
+            return Display(self._assembly(int(np.argmax(closes)), False).points, ())
+        d = self.diagnostics
+        iu = 0 if d["gap_U"] > CLOSE_TOL else _upper_root(self.all_unknowns, d["gap_S"])[0]
+        unknowns = {n: float(v) for n, v in zip(UNKNOWNS, _principal(self.all_unknowns[iu * 8]))}
+        pts = _points_array(_forward(V.SCALAR, self.params, unknowns))
+        broken = tuple((a, b, float(np.linalg.norm(pts[a] - pts[b])))
+                       for a, b in (("UCAout", "UprightU"), ("Rodout", "UprightS"))
+                       if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
+        return Display(pts, broken)
+
     def _assembly(self, k: int, inside: bool) -> Assembly:
         values = self.all_unknowns[k] if inside else _principal(self.all_unknowns[k])
         unknowns = {n: float(v) for n, v in zip(UNKNOWNS, values)}
@@ -808,6 +831,14 @@ class PaperSolution:
         toggle = bool(d["margin_U"] <= TOGGLE_TOL or d["margin_S"][iu] <= TOGGLE_TOL)
         return Assembly(unknowns, _points_array(pts), float(_residual(V.SCALAR, pts)), inside, toggle,
                         bool(self._kernel["gimbals"][k // 4]))
+
+
+@dataclass(frozen=True)
+class Display:
+    """Points to draw (name -> (3,)) and the joints left open: ``(point, point, gap)``."""
+
+    points: dict[str, Array]
+    broken: tuple[tuple[str, str, float], ...]
 
 
 def _principal(angle):
@@ -835,15 +866,13 @@ def _message(r: PaperSolution, i: tuple) -> str:
                 f"(|xUprightU| = {abs(p['xUprightU']):.3g}) is {which} to reach the upper arm's outer joint "
                 f"at any upper arm angle; it misses by {d['gap_U']:.3g} units.")
     cands = r.all_unknowns[i]
-    lo, hi = DOMAIN["beta_cuc"]
-    roots = cands[::8, 0]
-    u_in = (roots >= lo - DOMAIN_TOL) & (roots <= hi + DOMAIN_TOL)
-    if not u_in.any():
-        vals = " and ".join(f"{v:.3f}" for v in np.unique(np.round(_principal(roots), 9)))
+    j, any_in = _upper_root(cands, d["gap_S"])
+    if not any_in:
+        lo, hi = DOMAIN["beta_cuc"]
+        vals = " and ".join(f"{v:.3f}" for v in np.unique(np.round(_principal(cands[::8, 0]), 9)))
         return (f"Infeasible: the upper loop closes only at beta_cuc = {vals} rad, outside the paper's domain "
                 f"{lo} <= beta_cuc <= {hi}.")
-    gaps = np.where(u_in, d["gap_S"], np.inf)
-    j = int(np.argmin(gaps))
+    gaps = d["gap_S"]
     if gaps[j] > CLOSE_TOL:
         which = "too short" if d["short_S"][j] else "too long"
         return (f"Infeasible: the tie-rod loop (tie rod to upright) cannot close. The tie rod "
@@ -851,6 +880,16 @@ def _message(r: PaperSolution, i: tuple) -> str:
                 f"UprightS, however the upright turns about its axis; it misses by {gaps[j]:.3g} units.")
     return ("Infeasible: both loops close, but only with angles outside the paper's domain: "
             + _domain_violation(cands, r.closes[i]) + ".")
+
+
+def _upper_root(cands: Array, gap_S: Array) -> tuple[int, bool]:
+    """The upper-loop root to blame the tie-rod loop on: the in-domain ``beta_cuc`` root
+    with the smaller tie-rod gap (any root if neither is in the domain), and whether
+    one is in the domain.  ``cands`` is one element's ``(16, 6)``."""
+    lo, hi = DOMAIN["beta_cuc"]
+    roots = cands[::8, 0]
+    u_in = (roots >= lo - DOMAIN_TOL) & (roots <= hi + DOMAIN_TOL)
+    return int(np.argmin(np.where(u_in, gap_S, np.inf) if u_in.any() else gap_S)), bool(u_in.any())
 
 
 def _domain_violation(cands: Array, closes: NDArray[np.bool_]) -> str:
@@ -1001,23 +1040,36 @@ def _reference(previous, o) -> tuple:
     return tuple(out)
 
 
-def sweep_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,
-                previous: ArrayLike | Mapping | None = None, **overrides) -> list[PaperSolution]:
-    """Solve at each ``beta`` in turn, each choice by continuity with the one before.
+def track_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,
+                previous: ArrayLike | Mapping | None = None, **overrides) -> tuple[Array, NDArray[np.int64]]:
+    """Follow one branch over a 1-D sequence of ``beta``: unknowns ``(N, 6)``, counts ``(N,)``.
 
-    The first point uses ``previous`` if given, else the neutral rule; a point with no
-    solution passes on the last solution found, so the branch is picked up again when
-    the linkage re-assembles.  Returns one scalar :class:`PaperSolution` per beta.
+    Every point is enumerated in one vectorised call; then each point takes the in-domain
+    solution closest to the one before (the first: closest to ``previous``, else to the
+    neutral zero angles).  A point with no solution (NaN row) passes on the last solution
+    found, so the branch is picked up again where the linkage re-assembles.
     """
     values = np.asarray(beta, dtype=np.float64)
     if values.ndim != 1:
         raise ValueError(f"beta must be a 1-D sequence of angles, got shape {values.shape}")
     merged = dict(params or {}, **overrides)
     merged.pop("beta", None)
-    out = []
-    for b in values:
-        r = solve_paper(merged, beta=float(b), previous=previous)
-        if r.n_solutions:
-            previous = r.unknowns
-        out.append(r)
-    return out
+    r = solve_paper(merged, beta=values)
+    cands, valid = r.all_unknowns, r.valid
+    ref = np.asarray(_reference(previous, V.ARRAY), dtype=np.float64) if previous is not None else np.zeros(6)
+    out = np.full((values.size, 6), np.nan)
+    for k in range(values.size):
+        if valid[k].any():
+            options = cands[k][valid[k]]
+            out[k] = ref = options[np.argmin(np.sum((options - ref) ** 2, axis=1))]
+    return out, np.asarray(r.n_solutions)
+
+
+def sweep_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,
+                previous: ArrayLike | Mapping | None = None, **overrides) -> list[PaperSolution]:
+    """One scalar :class:`PaperSolution` per ``beta``, on the branch :func:`track_paper` follows."""
+    tracked, _ = track_paper(beta, params, previous=previous, **overrides)
+    merged = dict(params or {}, **overrides)
+    merged.pop("beta", None)
+    return [solve_paper(merged, beta=float(b), previous=None if np.isnan(row[0]) else row)
+            for b, row in zip(np.asarray(beta, dtype=np.float64), tracked)]

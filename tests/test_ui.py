@@ -1,0 +1,113 @@
+"""The explorer driven in-process: sliders -> solver -> scene, readouts, status, curves."""
+
+import numpy as np
+import pytest
+
+import dws_nb
+from dws_nb import paper
+from dws_nb.ui import PaperExplorer
+from dws_nb.ui.controls import slider_limits
+from dws_nb.ui.scene import JOINT_INDEX, LINKS, ORANGE, look_at_quaternion
+
+
+@pytest.fixture
+def app():
+    return PaperExplorer()
+
+
+def _scene_point(app, name):
+    return np.asarray(app.scene._joint_pos.array[JOINT_INDEX[name]], dtype=float) + app.scene.center
+
+
+def test_starts_at_table2_with_the_solvers_numbers(app):
+    ref = dws_nb.solve_paper()
+    assert app.params() == dict(paper.BASELINE)
+    for name in paper.POINTS:
+        assert _scene_point(app, name) == pytest.approx(ref.points[name], abs=1e-6)  # float32 in the scene
+    assert f"{ref.unknowns['beta_cuc']:.6f}" in app.readout.value
+    assert "OK" in app.status.value
+
+
+def test_every_table2_parameter_has_a_tagged_slider_with_its_range(app):
+    for p in paper.PARAMETERS:
+        s = app.sliders[p.name]
+        assert f"dws-slider-{p.name}" in s._dom_classes
+        assert (s.min, s.max) == slider_limits(p) and s.min <= p.baseline <= s.max
+        assert s.value == p.baseline and p.help.split()[0] in s.tooltip
+    assert "dws-readout" in app.readout._dom_classes and "dws-status" in app.status._dom_classes
+    assert "dws-scene" in app.scene.renderer._dom_classes
+
+
+def test_moving_a_slider_moves_the_scene_and_readout(app):
+    app.sliders["beta"].value = -0.2
+    ref = dws_nb.solve_paper(beta=-0.2)
+    assert _scene_point(app, "UprightS") == pytest.approx(ref.points["UprightS"], abs=1e-6)
+    assert f"{ref.unknowns['beta_lcu']:.6f}" in app.readout.value
+    assert app.marker.x[0] == pytest.approx(-0.2)
+
+
+def test_infeasible_setting_shows_the_message_and_a_disconnected_drawing(app):
+    app.sliders["xRodout"].value = 0.2
+    assert "INFEASIBLE" in app.status.value and "tie-rod loop" in app.status.value
+    assert "misses by 1.27" in app.status.value
+    gap = app.scene.links.positions[[a for a, b, c in LINKS].index("Rodout")]
+    assert gap.shape == (2, 3)
+    rod_gap = np.linalg.norm(_scene_point(app, "Rodout") - _scene_point(app, "UprightS"))
+    assert rod_gap == pytest.approx(1.27, abs=0.01)  # the open joint is drawn open
+    assert tuple(app.scene._joint_col.array[JOINT_INDEX["Rodout"]]) == pytest.approx(ORANGE)
+    # the next change still works
+    app.sliders["xRodout"].value = 1.8
+    assert "OK" in app.status.value
+    assert tuple(app.scene._joint_col.array[JOINT_INDEX["Rodout"]]) != pytest.approx(ORANGE)
+
+
+def test_reset_restores_table2(app):
+    app.sliders["xUCAout"].value = 2.3
+    app.sliders["beta"].value = 0.1
+    app.reset()
+    assert app.params() == dict(paper.BASELINE)
+    ref = dws_nb.solve_paper()
+    assert _scene_point(app, "UCAout") == pytest.approx(ref.points["UCAout"], abs=1e-6)
+
+
+def test_curves_show_the_feasible_range_and_shade_the_rest(app):
+    y = np.asarray(app.curves.y)
+    assert y.shape == (6, 181)
+    shaded = np.asarray(app.shade.y) > 0
+    assert np.all(np.isnan(y[:, shaded])) and not np.any(np.isnan(y[:, ~shaded]))
+    b = np.asarray(app.curves.x)
+    assert b[~shaded].min() < -0.4 < b[~shaded].max()
+
+
+def test_picking_another_assembly_draws_it():
+    rng = np.random.default_rng(5)
+    for _ in range(300):  # a parameter set with two in-domain solutions, on the slider grid
+        ov = {p.name: round(p.baseline + rng.uniform(-1, 1) * (p.high - p.low) * 0.04, 2) for p in paper.PARAMETERS}
+        if dws_nb.solve_paper(ov).n_solutions > 1:
+            break
+    app = PaperExplorer()
+    for n, v in ov.items():
+        app.sliders[n].value = v
+    r = app.result
+    assert r.n_solutions > 1 and len(app.solution_picker.options) == r.n_solutions
+    other = 1 - (r.chosen_index or 0)
+    app.solution_picker.value = other
+    assert _scene_point(app, "UprightS") == pytest.approx(r.solutions[other].points["UprightS"], abs=1e-6)
+    assert "picked by hand" in app.status.value
+
+
+def test_view_buttons_point_the_camera_at_the_linkage(app):
+    for name in ("front", "side", "top", "3D"):
+        app.view_buttons.value = name
+        q = np.array(app.scene.camera.quaternion)
+        assert np.linalg.norm(q) == pytest.approx(1.0)
+        # the camera's -z axis (three.js view direction) points from its position to the origin
+        x, y, z, w = q
+        minus_z = -np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+        pos = np.array(app.scene.camera.position)
+        assert minus_z == pytest.approx(-pos / np.linalg.norm(pos), abs=1e-9)
+
+
+def test_look_at_handles_looking_down_the_up_axis():
+    q = look_at_quaternion((0, 0, 5), (0, 0, 0))
+    assert np.linalg.norm(q) == pytest.approx(1.0)
