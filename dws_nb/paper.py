@@ -621,11 +621,13 @@ def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
              (sg * cb + cg * sa * sb, cg * ca, sg * sb - cg * sa * cb),
              (-ca * sb, sa, ca * cb))
     t_uca = (p["txcuc"], p["tycuc"], p["tzcuc"])
-    R_lca = _zyx_matrix(o, 0.0, p["beta"], 0.0)
-    R_up = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
+    # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
+    cB, sB = o.cos(p["beta"]), o.sin(p["beta"])
+    R_lca = ((cB, 0.0, sB), (0.0, 1.0, 0.0), (-sB, 0.0, cB))
+    r0, r1, r2 = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
-    R_cu = tuple(tuple(sum(R_lca[i][k] * R_up[k][j] for k in range(3)) for j in range(3)) for i in range(3))
-    t_cu = _apply(R_lca, (p["txlcu"], p["tylcu"], 0.0))
+    R_cu = (tuple(cB * a + sB * c for a, c in zip(r0, r2)), r1, tuple(cB * c - sB * a for a, c in zip(r0, r2)))
+    t_cu = (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB)
     R_rod = _zyx_matrix(o, 0.0, u["beta_cr"], u["gamma_cr"])
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     zero = (0.0, 0.0, 0.0)
@@ -679,7 +681,9 @@ CHOICE_RULES = {
 }
 
 
-def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
+def _points_array(pts: Mapping[str, V.Vec], o=V.ARRAY) -> dict[str, Array]:
+    if not o.is_array:  # every component a Python float
+        return {n: np.array(v) for n, v in pts.items()}
     return {n: V.to_array(v) for n, v in pts.items()}
 
 
@@ -779,7 +783,9 @@ class PaperSolution:
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
         self._require_scalar("solutions")
-        return tuple(self._assembly(k, True) for k in np.flatnonzero(self.valid))
+        k = self._kernel
+        return tuple(self._assembly(i, True) for i, (c, inside) in enumerate(zip(k["closes"], k["inside"]))
+                     if c and inside)
 
     @property
     def chosen_index(self) -> int | None:
@@ -816,21 +822,21 @@ class PaperSolution:
         d = self.diagnostics
         iu = 0 if d["gap_U"] > CLOSE_TOL else _upper_root(self.all_unknowns, d["gap_S"])[0]
         unknowns = {n: float(v) for n, v in zip(UNKNOWNS, _principal(self.all_unknowns[iu * 8]))}
-        pts = _points_array(_forward(V.SCALAR, self.params, unknowns))
+        pts = _points_array(_forward(V.SCALAR, self.params, unknowns), V.SCALAR)
         broken = tuple((a, b, float(np.linalg.norm(pts[a] - pts[b])))
                        for a, b in (("UCAout", "UprightU"), ("Rodout", "UprightS"))
                        if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
         return Display(pts, broken)
 
     def _assembly(self, k: int, inside: bool) -> Assembly:
-        values = self.all_unknowns[k] if inside else _principal(self.all_unknowns[k])
-        unknowns = {n: float(v) for n, v in zip(UNKNOWNS, values)}
+        """Candidate ``k`` of a scalar result as an :class:`Assembly` (principal angles if outside)."""
+        kern = self._kernel
+        values = kern["cands"][k] if inside else (float(_principal(v)) for v in kern["cands"][k])
+        unknowns = dict(zip(UNKNOWNS, values))
         pts = _forward(V.SCALAR, self.params, unknowns)
-        d = self.diagnostics
-        iu = k // 8
-        toggle = bool(d["margin_U"] <= TOGGLE_TOL or d["margin_S"][iu] <= TOGGLE_TOL)
-        return Assembly(unknowns, _points_array(pts), float(_residual(V.SCALAR, pts)), inside, toggle,
-                        bool(self._kernel["gimbals"][k // 4]))
+        toggle = kern["loop_U"].margin <= TOGGLE_TOL or kern["loops_S"][k // 8].margin <= TOGGLE_TOL
+        return Assembly(unknowns, _points_array(pts, V.SCALAR), _residual(V.SCALAR, pts), inside, bool(toggle),
+                        bool(kern["gimbals"][k // 4]))
 
 
 @dataclass(frozen=True)
@@ -956,7 +962,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
         ref = _reference(previous, V.SCALAR)
         kernel = _kernel(V.SCALAR, p, ref)
         out = _choose(V.SCALAR, p, kernel)
-        points = _points_array(out.pop("points"))
+        points = _points_array(out.pop("points"), V.SCALAR)
     else:
         shape = p["beta"].shape
         ref = tuple(np.broadcast_to(r, shape) for r in _reference(previous, V.ARRAY))
