@@ -515,7 +515,11 @@ def _represent(o, angles: tuple, names: tuple, ref: tuple):
     return vals, inside, cost
 
 
-def _kernel(o, p: Mapping, ref: tuple) -> dict:
+_NAN6 = (math.nan,) * 6
+_PRUNED_LOOP = _Loop(gap=math.inf, margin=-math.inf, free=False, short=False)
+
+
+def _kernel(o, p: Mapping, ref: tuple, prune: bool = False) -> dict:
     """Enumerate every assembly of the paper's linkage for parameters ``p``.
 
     Candidates are numbered ``k = ((i * 2 + j) * 2 + m) * 2 + n`` over the upper-loop
@@ -523,6 +527,10 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
     and the rod's ``n``.  Returns the candidates' unknowns (shifted towards the domain),
     whether each closes both loops (and is not a repeat), whether it is inside the
     domain, its squared distance to ``ref``, and the loops' diagnostics.
+
+    ``prune`` (Python floats only) skips the branch of an upper-loop root whose
+    ``beta_cuc`` is outside the domain: its eight candidates are left as NaN, neither
+    closing nor inside, which is all :func:`solve_paper` needs to choose.
     """
     beta = p["beta"]
     cb, sb = o.cos(beta), o.sin(beta)
@@ -553,6 +561,14 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
     loops_S, gimbals = [], []
     for i, b in enumerate(roots_U):
         (b_dom,), b_in, cost_b = _represent(o, (b,), UNKNOWNS[:1], ref[:1])
+        if prune and not b_in:
+            loops_S.append(_PRUNED_LOOP)
+            gimbals += [False, False]
+            cands += [_NAN6] * 8
+            closes += [False] * 8
+            inside += [False] * 8
+            costs += [math.inf] * 8
+            continue
         U = V.add(c_U, V.comb(xU * o.cos(b), e1, -xU * o.sin(b), e3))
         u = V.scale(sign_u, V.unit(o, V.sub(U, P_L)))  # the upright's x axis
         use_y = abs(u[1]) < 0.9  # a helper axis not parallel to u
@@ -590,7 +606,7 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
                     closes.append(o.and_(rep_up, o.not_(gimbal_rod)) if n else rep_up)
                     inside.append(o.and_(in_up, in_rod))
                     costs.append(cost_up + cost_rod)
-    return {"ops": o, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
+    return {"ops": o, "pruned": prune, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
             "loop_U": loop_U, "loops_S": loops_S, "gimbals": gimbals, "has_arm": has_arm}
 
 
@@ -718,9 +734,10 @@ class PaperSolution:
 
     @cached_property
     def _kernel(self) -> dict:
-        if self._given_kernel is not None:
+        """Every candidate, none pruned (recomputed when the solve pruned or kept none)."""
+        if self._given_kernel is not None and not self._given_kernel["pruned"]:
             return self._given_kernel
-        return _kernel(V.ARRAY, self.params, self._ref)
+        return _kernel(V.ARRAY if self.shape else V.SCALAR, self.params, self._ref)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -783,8 +800,8 @@ class PaperSolution:
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
         self._require_scalar("solutions")
-        k = self._kernel
-        return tuple(self._assembly(i, True) for i, (c, inside) in enumerate(zip(k["closes"], k["inside"]))
+        k = self._given_kernel or self._kernel  # pruning keeps every in-domain candidate
+        return tuple(self._assembly(i, True, k) for i, (c, inside) in enumerate(zip(k["closes"], k["inside"]))
                      if c and inside)
 
     @property
@@ -828,9 +845,9 @@ class PaperSolution:
                        if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
         return Display(pts, broken)
 
-    def _assembly(self, k: int, inside: bool) -> Assembly:
+    def _assembly(self, k: int, inside: bool, kern: dict | None = None) -> Assembly:
         """Candidate ``k`` of a scalar result as an :class:`Assembly` (principal angles if outside)."""
-        kern = self._kernel
+        kern = kern or self._kernel
         values = kern["cands"][k] if inside else (float(_principal(v)) for v in kern["cands"][k])
         unknowns = dict(zip(UNKNOWNS, values))
         pts = _forward(V.SCALAR, self.params, unknowns)
@@ -853,9 +870,9 @@ def _principal(angle):
 
 
 def _message(r: PaperSolution, i: tuple) -> str:
-    d = {k: v[i] for k, v in r.diagnostics.items()}
     p = {k: float(np.asarray(v)[i]) for k, v in r.params.items()}
     code = int(np.asarray(r.status_code)[i])
+    d = {k: v[i] for k, v in r.diagnostics.items()} if code != STATUS_OK else {}
     if code != STATUS_INFEASIBLE:
         n = int(np.asarray(r.n_solutions)[i])
         text = (f"Assembles: {n} solution{'s' if n != 1 else ''} inside the paper's angle domain; "
@@ -960,7 +977,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
     if not isinstance(p["beta"], np.ndarray):
         ref = _reference(previous, V.SCALAR)
-        kernel = _kernel(V.SCALAR, p, ref)
+        kernel = _kernel(V.SCALAR, p, ref, prune=True)
         out = _choose(V.SCALAR, p, kernel)
         points = _points_array(out.pop("points"), V.SCALAR)
     else:
