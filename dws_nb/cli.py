@@ -241,7 +241,8 @@ def hardpoint_sweep_text(args) -> str:
     travel = parse_range(args.travel, "--travel")
     rack = parse_range(args.rack, "--rack") if args.rack is not None else np.zeros(1)
     if travel.size * rack.size > MAX_SWEEP_ROWS:
-        raise UsageError(f"--travel x --rack gives {travel.size * rack.size} rows; at most {MAX_SWEEP_ROWS} are allowed")
+        raise UsageError(f"--travel x --rack gives {travel.size * rack.size} rows; "
+                         f"at most {MAX_SWEEP_ROWS} are allowed")
     table = sweep_design(load_source(args), travel, rack)
     return table.to_json() if args.format == "json" else table.to_csv()
 
@@ -295,7 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             text = hardpoint_sweep_text(args)
         else:
             if args.travel is not None or args.rack is not None:
-                raise UsageError("--travel and --rack are for --design/--preset; the paper's model is swept with --beta")
+                raise UsageError("--travel and --rack are for --design/--preset; "
+                                 "the paper's model is swept with --beta")
             if args.beta is None:
                 raise UsageError("--beta START:STOP:STEP is required with --paper")
             params = parse_sets(args.set)

@@ -3,7 +3,8 @@
 import subprocess
 import sys
 
-CORE = ["dws_nb", "dws_nb.geometry", "dws_nb.paper", "dws_nb.cli"]
+CORE = ["dws_nb", "dws_nb.geometry", "dws_nb.paper", "dws_nb.design", "dws_nb.solver", "dws_nb.metrics",
+        "dws_nb.sweep", "dws_nb.cli", "dws_nb.exercises"]
 
 
 def test_core_imports_no_ui_libraries():

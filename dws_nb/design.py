@@ -1,0 +1,603 @@
+"""Hardpoint designs: frozen dataclasses, JSON load/validate/save, mirroring, presets.
+
+A design is one corner in ISO 8855 vehicle axes (x forward, y left, z up), lengths in
+mm, as in the JSON format of CONVENTIONS.md.  The corner is ``front-left`` (outboard =
++y) or ``front-right`` (its mirror, outboard = -y); :func:`mirror` makes one from the
+other.  The origin is expected on the vehicle centreline (y = 0 is where the roll
+centres are taken).
+
+A :class:`Design` is a value: frozen, compared by identity (``eq=False``), its points
+read-only float arrays ``(3,)``.  Every construction validates, so
+``dataclasses.replace(design, uca_outer=[...])`` is checked like a file: a bad value
+raises ``ValueError`` naming the key (as its JSON path, e.g. ``hardpoints.uca_outer``)
+and the problem, and nothing is half-applied.
+
+The paper's model meets this one in :func:`hardpoints_from_paper` and
+:func:`design_from_paper`, with the axis map of CONVENTIONS.md (x_iso = -y_paper,
+y_iso = x_paper, z_iso = z_paper) and the scale :data:`PAPER_UNIT_MM`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+import json
+import math
+import os
+import tempfile
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "Design",
+    "Vehicle",
+    "POINT_NAMES",
+    "DAMPER_POINT_NAMES",
+    "DAMPER_BODIES",
+    "CORNERS",
+    "PRESETS",
+    "PRESET_RANGES",
+    "PAPER_UNIT_MM",
+    "load_design",
+    "save_design",
+    "design_from_dict",
+    "design_to_dict",
+    "design_json",
+    "mirror",
+    "load_preset",
+    "preset_path",
+    "hardpoints_from_paper",
+    "design_from_paper",
+]
+
+#: The required hardpoints, in the order of CONVENTIONS.md.
+POINT_NAMES: tuple[str, ...] = (
+    "uca_front", "uca_rear", "uca_outer",
+    "lca_front", "lca_rear", "lca_outer",
+    "tie_inner", "tie_outer",
+    "wheel_center", "spindle_point",
+)
+#: The optional damper's two points (both or neither).
+DAMPER_POINT_NAMES: tuple[str, ...] = ("damper_chassis", "damper_outer")
+#: The bodies ``damper_outer`` may be fixed to.
+DAMPER_BODIES: tuple[str, ...] = ("lca", "uca", "upright")
+#: Corner name -> side (+1 left, outboard = +y; -1 right, outboard = -y).
+CORNERS: Mapping[str, int] = {"front-left": 1, "front-right": -1}
+UNITS = "mm"
+AXES = "ISO8855"
+
+_TOP_KEYS = ("name", "units", "axes", "corner", "hardpoints", "damper_outer_on", "tire", "vehicle")
+_REQUIRED_TOP = ("units", "axes", "corner", "hardpoints", "tire")
+_TIRE_KEYS = ("loaded_radius",)
+_VEHICLE_KEYS = ("wheelbase", "cg_height", "front_brake_fraction", "spring_rate_n_per_mm")
+
+#: Two points closer than this are coincident, a link shorter than this has zero length (mm).
+MIN_LENGTH_MM = 1e-3
+#: Below this sine of the angle, two directions are in line (a toggle at the design
+#: position, or a spin axis with no lateral component).
+MIN_SINE = 1e-6
+
+#: The length of one of the paper's unit-less "units", in mm, for the paper baseline
+#: preset and :func:`hardpoints_from_paper` (see docs/PRESETS.md).
+PAPER_UNIT_MM = 100.0
+
+#: Shipped presets (``dws_nb/presets/NAME.json``).
+PRESETS: tuple[str, ...] = ("paper_baseline", "fs_front", "car_sla_front")
+#: The travel and rack ranges (mm) each preset is checked to assemble over, everywhere
+#: on the grid (tests/test_solver.py; docs/PRESETS.md).
+PRESET_RANGES: Mapping[str, Mapping[str, tuple[float, float]]] = {
+    "paper_baseline": {"travel_mm": (-40.0, 40.0), "rack_mm": (-10.0, 10.0)},
+    "fs_front": {"travel_mm": (-30.0, 30.0), "rack_mm": (-25.0, 25.0)},
+    "car_sla_front": {"travel_mm": (-80.0, 80.0), "rack_mm": (-60.0, 60.0)},
+}
+
+
+# --------------------------------------------------------------------------------------
+# The design values
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Vehicle:
+    """Whole-vehicle data some outputs need; each is optional (``None``).
+
+    wheelbase : mm.  cg_height : mm, above the ground.  front_brake_fraction : share of
+    the braking force on the front axle, in [0, 1].  spring_rate_n_per_mm : the spring
+    on the damper's axis (N/mm), for the wheel rate.
+    """
+
+    wheelbase: float | None = None
+    cg_height: float | None = None
+    front_brake_fraction: float | None = None
+    spring_rate_n_per_mm: float | None = None
+
+    def __post_init__(self) -> None:
+        errors: list[str] = []
+        for key in _VEHICLE_KEYS:
+            value = getattr(self, key)
+            if value is None:
+                continue
+            v = _number(value, f"vehicle.{key}", errors)
+            if v is None:
+                continue
+            if key == "front_brake_fraction":
+                if not 0.0 <= v <= 1.0:
+                    errors.append(f"vehicle.{key}: must be between 0 and 1, got {v!r}")
+            elif v <= 0.0:
+                errors.append(f"vehicle.{key}: must be positive, got {v!r}")
+            object.__setattr__(self, key, v)
+        _raise(errors)
+
+    @property
+    def has_anti_dive_data(self) -> bool:
+        """True when wheelbase, cg_height and front_brake_fraction are all given."""
+        return None not in (self.wheelbase, self.cg_height, self.front_brake_fraction)
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Design:
+    """One corner's hardpoints (ISO 8855, mm) and the data the outputs need.
+
+    Attributes
+    ----------
+    name : str
+    corner : ``"front-left"`` or ``"front-right"``.
+    uca_front, uca_rear, uca_outer, lca_front, lca_rear, lca_outer, tie_inner, tie_outer,
+    wheel_center, spindle_point : read-only arrays ``(3,)``, mm, chassis frame, at the
+        design position (travel 0, rack 0).
+    loaded_radius : float, mm (the JSON ``tire.loaded_radius``).
+    damper_chassis, damper_outer : arrays ``(3,)`` or None; ``damper_outer_on`` names the
+        body carrying ``damper_outer`` (``lca``, ``uca`` or ``upright``).
+    vehicle : :class:`Vehicle`.
+    """
+
+    name: str = ""
+    corner: str = "front-left"
+    uca_front: Array
+    uca_rear: Array
+    uca_outer: Array
+    lca_front: Array
+    lca_rear: Array
+    lca_outer: Array
+    tie_inner: Array
+    tie_outer: Array
+    wheel_center: Array
+    spindle_point: Array
+    loaded_radius: float
+    damper_chassis: Array | None = None
+    damper_outer: Array | None = None
+    damper_outer_on: str | None = None
+    vehicle: Vehicle = field(default_factory=Vehicle)
+
+    def __post_init__(self) -> None:
+        errors: list[str] = []
+        if not isinstance(self.name, str):
+            errors.append(f"name: must be a string, got {self.name!r}")
+        if self.corner not in CORNERS:
+            errors.append(f"corner: must be one of {', '.join(map(repr, CORNERS))}, got {self.corner!r}")
+        for key in POINT_NAMES + DAMPER_POINT_NAMES:
+            value = getattr(self, key)
+            if value is None and key in DAMPER_POINT_NAMES:
+                continue
+            object.__setattr__(self, key, _point(value, f"hardpoints.{key}", errors))
+        r = _number(self.loaded_radius, "tire.loaded_radius", errors)
+        if r is not None:
+            if r < MIN_LENGTH_MM:
+                errors.append(f"tire.loaded_radius: must be positive (mm), got {r!r}")
+            object.__setattr__(self, "loaded_radius", r)
+        has = [self.damper_chassis is not None, self.damper_outer is not None]
+        if any(has) and not all(has):
+            missing = DAMPER_POINT_NAMES[has.index(False)]
+            errors.append(f"hardpoints.{missing}: missing; a damper needs both damper_chassis and damper_outer")
+        if all(has) and self.damper_outer_on not in DAMPER_BODIES:
+            errors.append(f"damper_outer_on: must be one of {', '.join(map(repr, DAMPER_BODIES))} when the damper "
+                          f"points are given, got {self.damper_outer_on!r}")
+        if not any(has) and self.damper_outer_on is not None:
+            errors.append(f"damper_outer_on: given ({self.damper_outer_on!r}) but the damper points "
+                          "damper_chassis and damper_outer are not")
+        if not isinstance(self.vehicle, Vehicle):
+            errors.append(f"vehicle: must be a Vehicle, got {type(self.vehicle).__name__}")
+        _raise(errors)
+        _raise(_geometry_errors(self))
+
+    @property
+    def side(self) -> int:
+        """+1 for a left corner (outboard = +y), -1 for a right one."""
+        return CORNERS[self.corner]
+
+    @property
+    def has_damper(self) -> bool:
+        return self.damper_outer is not None
+
+    @property
+    def hardpoints(self) -> dict[str, Array]:
+        """Name -> point ``(3,)`` (mm), the required points then the damper's if given."""
+        names = POINT_NAMES + (DAMPER_POINT_NAMES if self.has_damper else ())
+        return {n: getattr(self, n) for n in names}
+
+    @property
+    def spin_axis(self) -> Array:
+        """Unit spin axis ``(3,)`` at the design position, pointing outboard."""
+        a = self.spindle_point - self.wheel_center
+        a = a / np.linalg.norm(a)
+        return a if a[1] * self.side > 0.0 else -a
+
+
+def _raise(errors: list[str]) -> None:
+    if errors:
+        raise ValueError("invalid design: " + "; ".join(errors))
+
+
+def _number(value: Any, key: str, errors: list[str]) -> float | None:
+    """``value`` as a finite float, or None after recording why not."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        errors.append(f"{key}: must be a number, got {value!r}")
+        return None
+    v = float(value)
+    if not math.isfinite(v):
+        errors.append(f"{key}: must be finite, got {value!r}")
+        return None
+    return v
+
+
+def _point(value: Any, key: str, errors: list[str]) -> Array | None:
+    """``value`` as a read-only float array ``(3,)``, or None after recording why not."""
+    if isinstance(value, np.ndarray):
+        items = list(value.reshape(-1)) if value.shape == (3,) else None
+    elif isinstance(value, (list, tuple)):
+        items = list(value) if len(value) == 3 else None
+    else:
+        items = None
+    if items is None:
+        errors.append(f"{key}: must be three numbers [x, y, z] in mm, got {_short(value)}")
+        return None
+    sub: list[str] = []
+    values = [_number(v, key, sub) for v in items]
+    if sub:
+        errors.append(f"{key}: must be three finite numbers [x, y, z] in mm, got {_short(value)}")
+        return None
+    a = np.array(values, dtype=np.float64)
+    a.setflags(write=False)
+    return a
+
+
+def _short(value: Any) -> str:
+    text = repr(value.tolist() if isinstance(value, np.ndarray) else value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _line_distance(p: Array, a: Array, b: Array) -> float:
+    """Distance of ``p`` from the line through ``a`` and ``b`` (``a != b``)."""
+    k = (b - a) / np.linalg.norm(b - a)
+    d = p - a
+    return float(np.linalg.norm(d - np.dot(d, k) * k))
+
+
+def _geometry_errors(d: Design) -> list[str]:
+    """Degenerate geometry at the design position, each naming its key."""
+    hp = "hardpoints."
+    errors: list[str] = []
+    dist = lambda a, b: float(np.linalg.norm(getattr(d, a) - getattr(d, b)))  # noqa: E731
+    pairs = [
+        ("uca_rear", "uca_front", "the upper arm's pivot axis is undefined (coincident pivots)"),
+        ("lca_rear", "lca_front", "the lower arm's pivot axis is undefined (coincident pivots)"),
+        ("uca_outer", "lca_outer", "the upright has zero length between its ball joints"),
+        ("tie_outer", "tie_inner", "the tie rod has zero length"),
+        ("spindle_point", "wheel_center", "the spin axis is undefined"),
+    ]
+    if d.has_damper:
+        pairs.append(("damper_outer", "damper_chassis", "the damper has zero length"))
+    bad = set()
+    for a, b, why in pairs:
+        if dist(a, b) < MIN_LENGTH_MM:
+            errors.append(f"{hp}{a}: coincides with {b} ({dist(a, b):.3g} mm apart): {why}")
+            bad.update((a, b))
+    if errors:
+        return errors
+    for arm in ("uca", "lca"):
+        front, rear, outer = (getattr(d, f"{arm}_{s}") for s in ("front", "rear", "outer"))
+        r = _line_distance(outer, front, rear)
+        if r < MIN_LENGTH_MM:
+            which = "upper" if arm == "uca" else "lower"
+            errors.append(f"{hp}{arm}_outer: lies on the {which} arm's pivot axis ({arm}_front-{arm}_rear, "
+                          f"{r:.3g} mm away): the arm has zero length")
+    r_t = _line_distance(d.tie_outer, d.lca_outer, d.uca_outer)
+    if r_t < MIN_LENGTH_MM:
+        errors.append(f"{hp}tie_outer: lies on the steering axis lca_outer-uca_outer ({r_t:.3g} mm away): "
+                      "the tie rod cannot hold the upright's rotation about it")
+    a = d.spindle_point - d.wheel_center
+    if abs(a[1]) < MIN_SINE * np.linalg.norm(a):
+        errors.append(f"{hp}spindle_point: the spin axis wheel_center->spindle_point has no lateral (y) "
+                      "component, so outboard is undefined")
+    if d.wheel_center[1] * d.side <= 0.0:
+        sign = ">" if d.side > 0 else "<"
+        errors.append(f"{hp}wheel_center: y must be {sign} 0 for a {d.corner} corner (y is left, the origin on "
+                      f"the vehicle centreline), got {d.wheel_center[1]!r}")
+    if errors:
+        return errors
+    # toggles at the design position: the assembly there would be ambiguous
+    k_u = (d.uca_rear - d.uca_front) / np.linalg.norm(d.uca_rear - d.uca_front)
+    t_u = np.cross(k_u, d.uca_outer - d.uca_front)
+    e = d.uca_outer - d.lca_outer
+    if abs(np.dot(t_u, e)) < MIN_SINE * np.linalg.norm(t_u) * np.linalg.norm(e):
+        errors.append(f"{hp}uca_outer: the upper arm is at a toggle at the design position (its outer joint moves "
+                      "perpendicular to the upright lca_outer->uca_outer), so the assembly is ambiguous")
+    e_hat = e / np.linalg.norm(e)
+    q = d.tie_outer - d.lca_outer
+    t_t = np.cross(e_hat, q - np.dot(q, e_hat) * e_hat)
+    rod = d.tie_outer - d.tie_inner
+    if abs(np.dot(t_t, rod)) < MIN_SINE * np.linalg.norm(t_t) * np.linalg.norm(rod):
+        errors.append(f"{hp}tie_inner: the tie rod is at a toggle at the design position (perpendicular to the "
+                      "path of tie_outer about the steering axis), so the assembly is ambiguous")
+    k_l = (d.lca_rear - d.lca_front) / np.linalg.norm(d.lca_rear - d.lca_front)
+    t_l = np.cross(k_l, d.lca_outer - d.lca_front)
+    if abs(t_l[2]) < MIN_SINE * np.linalg.norm(t_l):
+        errors.append(f"{hp}lca_outer: the lower arm's outer joint does not move vertically at the design position "
+                      "(the arm is vertical), so wheel travel cannot drive it")
+    return errors
+
+
+# --------------------------------------------------------------------------------------
+# JSON
+# --------------------------------------------------------------------------------------
+
+
+def design_from_dict(data: Any, source: str = "design") -> Design:
+    """Validate a parsed JSON object (the format of CONVENTIONS.md) into a :class:`Design`.
+
+    Every structural problem is collected and raised as one ``ValueError`` naming each
+    key; ``source`` (a file name) starts the message.
+    """
+    errors: list[str] = []
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{source}: a design must be a JSON object, got {type(data).__name__}")
+    for key in data:
+        if key not in _TOP_KEYS:
+            errors.append(f"{key}: unknown key (allowed: {', '.join(_TOP_KEYS)})")
+    for key in _REQUIRED_TOP:
+        if key not in data:
+            errors.append(f"{key}: missing")
+    if "units" in data and data["units"] != UNITS:
+        errors.append(f"units: must be {UNITS!r}, got {data['units']!r}")
+    if "axes" in data and data["axes"] != AXES:
+        errors.append(f"axes: must be {AXES!r} (x forward, y left, z up), got {data['axes']!r}")
+    if "corner" in data and data["corner"] not in CORNERS:
+        errors.append(f"corner: must be one of {', '.join(map(repr, CORNERS))}, got {data['corner']!r}")
+    points = data.get("hardpoints", {})
+    if not isinstance(points, Mapping):
+        errors.append(f"hardpoints: must be an object of name -> [x, y, z], got {_short(points)}")
+        points = {}
+    for key in points:
+        if key not in POINT_NAMES + DAMPER_POINT_NAMES:
+            errors.append(f"hardpoints.{key}: unknown point (allowed: {', '.join(POINT_NAMES + DAMPER_POINT_NAMES)})")
+    if "hardpoints" in data:
+        for key in POINT_NAMES:
+            if key not in points:
+                errors.append(f"hardpoints.{key}: missing")
+    tire = data.get("tire", {})
+    if not isinstance(tire, Mapping):
+        errors.append(f"tire: must be an object like {{\"loaded_radius\": 279.4}}, got {_short(tire)}")
+        tire = {}
+    for key in tire:
+        if key not in _TIRE_KEYS:
+            errors.append(f"tire.{key}: unknown key (allowed: {', '.join(_TIRE_KEYS)})")
+    if "tire" in data and "loaded_radius" not in tire:
+        errors.append("tire.loaded_radius: missing")
+    vehicle = data.get("vehicle", {})
+    if not isinstance(vehicle, Mapping):
+        errors.append(f"vehicle: must be an object, got {_short(vehicle)}")
+        vehicle = {}
+    for key in vehicle:
+        if key not in _VEHICLE_KEYS:
+            errors.append(f"vehicle.{key}: unknown key (allowed: {', '.join(_VEHICLE_KEYS)})")
+    if "name" in data and not isinstance(data["name"], str):
+        errors.append(f"name: must be a string, got {_short(data['name'])}")
+    if errors:
+        raise ValueError(f"{source}: " + "; ".join(errors))
+    try:
+        return Design(
+            name=data.get("name", ""),
+            corner=data["corner"],
+            **{k: points[k] for k in POINT_NAMES},
+            **{k: points.get(k) for k in DAMPER_POINT_NAMES},
+            damper_outer_on=data.get("damper_outer_on"),
+            loaded_radius=tire["loaded_radius"],
+            vehicle=Vehicle(**{k: vehicle[k] for k in _VEHICLE_KEYS if k in vehicle}),
+        )
+    except ValueError as exc:
+        raise ValueError(f"{source}: {str(exc).removeprefix('invalid design: ')}") from None
+
+
+def design_to_dict(design: Design) -> dict:
+    """The JSON object of CONVENTIONS.md for ``design`` (floats kept exactly)."""
+    out: dict[str, Any] = {"name": design.name, "units": UNITS, "axes": AXES, "corner": design.corner,
+                           "hardpoints": {n: [float(c) for c in p] for n, p in design.hardpoints.items()}}
+    if design.has_damper:
+        out["damper_outer_on"] = design.damper_outer_on
+    out["tire"] = {"loaded_radius": design.loaded_radius}
+    vehicle = {k: getattr(design.vehicle, k) for k in _VEHICLE_KEYS if getattr(design.vehicle, k) is not None}
+    if vehicle:
+        out["vehicle"] = vehicle
+    return out
+
+
+def design_json(design: Design) -> str:
+    """The design file's text: JSON, one hardpoint per line, floats in shortest round-trip form."""
+    data = design_to_dict(design)
+    lines = ["{"]
+    items = list(data.items())
+    for i, (key, value) in enumerate(items):
+        comma = "," if i < len(items) - 1 else ""
+        if key == "hardpoints":
+            lines.append('  "hardpoints": {')
+            points = list(value.items())
+            for j, (name, p) in enumerate(points):
+                lines.append(f"    {json.dumps(name)}: {json.dumps(p, allow_nan=False)}"
+                             + ("," if j < len(points) - 1 else ""))
+            lines.append("  }" + comma)
+        else:
+            lines.append(f"  {json.dumps(key)}: {json.dumps(value, allow_nan=False)}{comma}")
+    return "\n".join(lines + ["}"]) + "\n"
+
+
+def _pairs_no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"{k}: duplicate key")
+        out[k] = v
+    return out
+
+
+def load_design(path: str | os.PathLike) -> Design:
+    """Read, parse and validate a design file; raise ``ValueError`` naming the key and the
+    problem (``OSError`` if the file cannot be read)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    try:
+        data = json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+    except ValueError as exc:
+        raise ValueError(f"{p}: {exc}") from None
+    return design_from_dict(data, source=str(p))
+
+
+#: Permissions of a newly saved design file (mkstemp's own are owner-only).
+NEW_FILE_MODE = 0o644
+
+
+def save_design(design: Design, path: str | os.PathLike) -> None:
+    """Write ``design`` as JSON atomically: a temporary file in the same folder, then
+    ``os.replace``, so the target is either the old file or the complete new one."""
+    if not isinstance(design, Design):
+        raise ValueError(f"design must be a Design, got {type(design).__name__}")
+    p = Path(path)
+    text = design_json(design)
+    try:
+        mode = p.stat().st_mode & 0o777  # keep an existing file's permissions
+    except FileNotFoundError:
+        mode = NEW_FILE_MODE
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, p)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def mirror(design: Design) -> Design:
+    """The same corner on the other side: y -> -y for every point, left <-> right."""
+    flip = np.array([1.0, -1.0, 1.0])
+    other = {1: "front-right", -1: "front-left"}[design.side]
+    pts = {n: p * flip for n, p in design.hardpoints.items()}
+    return dataclasses.replace(design, corner=other, **pts)
+
+
+# --------------------------------------------------------------------------------------
+# Presets (package data)
+# --------------------------------------------------------------------------------------
+
+
+def preset_path(name: str):
+    """The shipped file of preset ``name`` (a ``Traversable``); ``ValueError`` if unknown."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; the presets are: {', '.join(PRESETS)}")
+    return resources.files("dws_nb") / "presets" / f"{name}.json"
+
+
+@lru_cache(maxsize=None)
+def load_preset(name: str) -> Design:
+    """A shipped design by name (see :data:`PRESETS` and docs/PRESETS.md)."""
+    f = preset_path(name)
+    data = json.loads(f.read_text(encoding="utf-8"), object_pairs_hook=_pairs_no_duplicates)
+    return design_from_dict(data, source=f"preset {name}")
+
+
+# --------------------------------------------------------------------------------------
+# The paper's model as hardpoints (issue item 7)
+# --------------------------------------------------------------------------------------
+
+#: Paper point -> hardpoint.  The upright's real lower joint is ``UprightL`` (carried by
+#: the lower arm; it equals ``LCAout`` in Table 2), its upper one ``UprightU`` (= ``UCAout``
+#: when the loop closes), the steering arm's ``UprightS`` (= ``Rodout``).
+PAPER_POINT_MAP: Mapping[str, str] = {
+    "uca_front": "UCAinF", "uca_rear": "UCAinR", "uca_outer": "UprightU",
+    "lca_front": "LCAinF", "lca_rear": "LCAinR", "lca_outer": "UprightL",
+    "tie_inner": "Rodin", "tie_outer": "UprightS",
+}
+
+
+def paper_to_iso(points_paper: ArrayLike, scale_mm: float = PAPER_UNIT_MM) -> Array:
+    """Paper axes and units ``(..., 3)`` -> ISO 8855 mm: ``(-y, x, z) * scale_mm``."""
+    p = np.asarray(points_paper, dtype=np.float64)
+    if p.ndim == 0 or p.shape[-1] != 3:
+        raise ValueError(f"points_paper must have shape (..., 3), got {p.shape}")
+    return np.stack([-p[..., 1], p[..., 0], p[..., 2]], axis=-1) * scale_mm
+
+
+def _triad(L: Array, U: Array, S: Array) -> Array:
+    """The upright's frame ``(..., 3, 3)`` (rows e, g, h) from its three joints."""
+    e = U - L
+    e = e / np.linalg.norm(e, axis=-1, keepdims=True)
+    q = S - L
+    q = q - np.sum(q * e, axis=-1, keepdims=True) * e
+    g = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.stack([e, g, np.cross(e, g)], axis=-2)
+
+
+def hardpoints_from_paper(result, *, scale_mm: float = PAPER_UNIT_MM, wheel_from: Design | None = None
+                          ) -> dict[str, Array]:
+    """The hardpoints (ISO 8855, mm) of a paper-model pose, scalar or array result.
+
+    ``result`` is a :func:`dws_nb.solve_paper` result (or its ``points`` mapping).  Points
+    map by :data:`PAPER_POINT_MAP` and :func:`paper_to_iso`; the wheel, which the paper does
+    not have, is ``wheel_from``'s (default: the ``paper_baseline`` preset) carried rigidly
+    by the upright frame of (UprightL, UprightU, UprightS).  Returns name -> ``S + (3,)``;
+    NaN where the pose did not assemble.
+    """
+    pts = result.points if hasattr(result, "points") else result
+    out = {h: paper_to_iso(pts[p], scale_mm) for h, p in PAPER_POINT_MAP.items()}
+    ref = load_preset("paper_baseline") if wheel_from is None else wheel_from
+    F0 = _triad(ref.lca_outer, ref.uca_outer, ref.tie_outer)
+    F = _triad(out["lca_outer"], out["uca_outer"], out["tie_outer"])
+    for name in ("wheel_center", "spindle_point"):
+        local = F0 @ (getattr(ref, name) - ref.lca_outer)  # (3,) in the triad
+        out[name] = out["lca_outer"] + np.einsum("...ij,i->...j", F, local)
+    return out
+
+
+def design_from_paper(result, *, scale_mm: float = PAPER_UNIT_MM, name: str | None = None,
+                      wheel_from: Design | None = None) -> Design:
+    """A :class:`Design` at a (scalar, assembled) paper-model pose; see :func:`hardpoints_from_paper`.
+
+    The tyre radius (and damper, vehicle: none) come from ``wheel_from`` (default the
+    ``paper_baseline`` preset).  Raises ``ValueError`` if the pose did not assemble.
+    """
+    status = getattr(result, "status", "ok")
+    if not isinstance(status, str):
+        raise ValueError("design_from_paper needs a scalar paper result; use hardpoints_from_paper for arrays")
+    if status == "infeasible":
+        raise ValueError(f"the paper pose did not assemble: {getattr(result, 'message', '')}")
+    ref = load_preset("paper_baseline") if wheel_from is None else wheel_from
+    hp = hardpoints_from_paper(result, scale_mm=scale_mm, wheel_from=ref)
+    return Design(name=ref.name if name is None else name, corner="front-left", loaded_radius=ref.loaded_radius,
+                  **{k: hp[k] for k in POINT_NAMES})

@@ -1,0 +1,255 @@
+import dataclasses
+import json
+import os
+
+import numpy as np
+import pytest
+
+import dws_nb
+from dws_nb import design as D
+from dws_nb import metrics as M
+
+
+def preset_dict(name="fs_front"):
+    return json.loads(D.preset_path(name).read_text(encoding="utf-8"))
+
+
+def write(tmp_path, data, name="d.json"):
+    p = tmp_path / name
+    p.write_text(json.dumps(data) if not isinstance(data, str) else data, encoding="utf-8")
+    return p
+
+
+# ----------------------------------------------------------------------------- values
+
+
+def test_presets_load_and_are_values():
+    for name in D.PRESETS:
+        d = dws_nb.load_preset(name)
+        assert isinstance(d, D.Design) and d.corner == "front-left" and d.side == 1
+        for n, p in d.hardpoints.items():
+            assert p.shape == (3,) and p.dtype == np.float64 and not p.flags.writeable
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            d.name = "x"
+        with pytest.raises(ValueError):
+            d.uca_outer[0] = 1.0  # read-only arrays
+    fs = dws_nb.load_preset("fs_front")
+    assert fs.has_damper and fs.damper_outer_on == "lca" and fs.vehicle.spring_rate_n_per_mm == 35.0
+    paper = dws_nb.load_preset("paper_baseline")
+    assert not paper.has_damper and not paper.vehicle.has_anti_dive_data
+
+
+def test_unknown_preset_is_named():
+    with pytest.raises(ValueError, match="unknown preset 'nope'; the presets are: paper_baseline"):
+        dws_nb.load_preset("nope")
+
+
+def test_load_save_round_trip_is_exact(tmp_path):
+    for name in D.PRESETS:
+        d = dws_nb.load_preset(name)
+        p = tmp_path / f"{name}.json"
+        dws_nb.save_design(d, p)
+        again = dws_nb.load_design(p)
+        assert D.design_to_dict(again) == D.design_to_dict(d)
+        for n in d.hardpoints:
+            assert np.array_equal(getattr(again, n), getattr(d, n))  # floats kept exactly
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+
+
+def test_save_is_atomic(tmp_path, monkeypatch):
+    d = dws_nb.load_preset("fs_front")
+    p = tmp_path / "keep.json"
+    p.write_text("old content", encoding="utf-8")
+
+    def boom(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError, match="disk full"):
+        dws_nb.save_design(d, p)
+    assert p.read_text(encoding="utf-8") == "old content"  # the old file untouched
+    assert os.listdir(tmp_path) == ["keep.json"]  # and no temporary file left behind
+
+
+def test_replace_revalidates_and_does_not_mutate():
+    d = dws_nb.load_preset("fs_front")
+    e = dataclasses.replace(d, uca_outer=[-18.0, 548.0, 345.0])
+    assert e.uca_outer[2] == 345.0 and d.uca_outer[2] == 340.0
+    with pytest.raises(ValueError, match="hardpoints.uca_rear: coincides with uca_front"):
+        dataclasses.replace(d, uca_rear=d.uca_front)
+
+
+def test_mirror_flips_y_and_the_corner():
+    d = dws_nb.load_preset("car_sla_front")
+    r = dws_nb.mirror(d)
+    assert r.corner == "front-right" and r.side == -1
+    for n, p in d.hardpoints.items():
+        assert np.array_equal(getattr(r, n), p * [1, -1, 1])
+    back = dws_nb.mirror(r)
+    assert back.corner == "front-left"
+    assert D.design_to_dict(back) == D.design_to_dict(d)
+    assert r.spin_axis[1] < 0  # outboard is -y on the right
+
+
+# ----------------------------------------------------------------------------- rejection
+
+
+def _mutate(fn):
+    data = preset_dict()
+    fn(data)
+    return data
+
+
+BAD_FILES = [
+    (lambda d: d.update(colour="red"), "colour: unknown key"),
+    (lambda d: d.pop("hardpoints"), "hardpoints: missing"),
+    (lambda d: d["hardpoints"].pop("tie_outer"), "hardpoints.tie_outer: missing"),
+    (lambda d: d["hardpoints"].update(ball="x"), "hardpoints.ball: unknown point"),
+    (lambda d: d.update(units="in"), "units: must be 'mm', got 'in'"),
+    (lambda d: d.update(axes="SAE"), "axes: must be 'ISO8855'"),
+    (lambda d: d.update(corner="rear-left"), "corner: must be one of 'front-left', 'front-right', got 'rear-left'"),
+    (lambda d: d["hardpoints"].update(uca_outer=[1.0, 2.0]), "hardpoints.uca_outer: must be three numbers"),
+    (lambda d: d["hardpoints"].update(uca_outer=[1.0, "a", 2.0]), "hardpoints.uca_outer: must be three finite"),
+    (lambda d: d["hardpoints"].update(uca_outer=[1.0, True, 2.0]), "hardpoints.uca_outer: must be three finite"),
+    (lambda d: d["tire"].pop("loaded_radius"), "tire.loaded_radius: missing"),
+    (lambda d: d["tire"].update(loaded_radius=-5), "tire.loaded_radius: must be positive"),
+    (lambda d: d["tire"].update(width=200), "tire.width: unknown key"),
+    (lambda d: d["vehicle"].update(mass=300), "vehicle.mass: unknown key"),
+    (lambda d: d["vehicle"].update(front_brake_fraction=1.5), "vehicle.front_brake_fraction: must be between 0 and 1"),
+    (lambda d: d["vehicle"].update(wheelbase=0), "vehicle.wheelbase: must be positive"),
+    (lambda d: d.update(damper_outer_on="frame"), "damper_outer_on: must be one of 'lca', 'uca', 'upright'"),
+    (lambda d: d["hardpoints"].pop("damper_chassis"), "hardpoints.damper_chassis: missing; a damper needs both"),
+    (lambda d: d.update(name=5), "name: must be a string"),
+    # degenerate geometry
+    (lambda d: d["hardpoints"].update(lca_rear=d["hardpoints"]["lca_front"]),
+     "hardpoints.lca_rear: coincides with lca_front (0 mm apart): the lower arm's pivot axis is undefined"),
+    (lambda d: d["hardpoints"].update(tie_inner=d["hardpoints"]["tie_outer"]), "the tie rod has zero length"),
+    (lambda d: d["hardpoints"].update(uca_outer=d["hardpoints"]["lca_outer"]), "the upright has zero length"),
+    (lambda d: d["hardpoints"].update(spindle_point=d["hardpoints"]["wheel_center"]), "the spin axis is undefined"),
+    (lambda d: d["hardpoints"].update(damper_outer=d["hardpoints"]["damper_chassis"]), "the damper has zero length"),
+    (lambda d: d["hardpoints"].update(uca_outer=[(a + b) / 2 for a, b in zip(d["hardpoints"]["uca_front"],
+                                                                              d["hardpoints"]["uca_rear"])]),
+     "hardpoints.uca_outer: lies on the upper arm's pivot axis"),
+    (lambda d: d["hardpoints"].update(tie_outer=[-9.0, 561.5, 232.5]),
+     "hardpoints.tie_outer: lies on the steering axis lca_outer-uca_outer"),
+    (lambda d: d["hardpoints"].update(spindle_point=[50.0, 610.0, 255.0]),
+     "hardpoints.spindle_point: the spin axis wheel_center->spindle_point has no lateral"),
+    (lambda d: d["hardpoints"].update(wheel_center=[0.0, -610.0, 255.0], spindle_point=[0.0, -560.0, 254.1]),
+     "hardpoints.wheel_center: y must be > 0 for a front-left corner"),
+]
+
+
+@pytest.mark.parametrize("change, words", BAD_FILES)
+def test_bad_files_are_rejected_whole_naming_the_key(tmp_path, change, words):
+    p = write(tmp_path, _mutate(change))
+    with pytest.raises(ValueError) as exc:
+        dws_nb.load_design(p)
+    assert words in str(exc.value)
+    assert str(p) in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_several_problems_are_all_reported(tmp_path):
+    def change(d):
+        d.update(units="cm", colour=1)
+        d["hardpoints"].pop("uca_front")
+
+    msg = str(pytest.raises(ValueError, dws_nb.load_design, write(tmp_path, _mutate(change))).value)
+    assert "colour: unknown key" in msg and "units: must be 'mm'" in msg and "hardpoints.uca_front: missing" in msg
+
+
+def test_non_finite_numbers_and_bad_json(tmp_path):
+    text = D.preset_path("fs_front").read_text(encoding="utf-8").replace("610.0", "NaN", 1)
+    with pytest.raises(ValueError, match=r"hardpoints.wheel_center: must be three finite numbers"):
+        dws_nb.load_design(write(tmp_path, text))
+    with pytest.raises(ValueError, match=r"not valid JSON: .* at line 1 column"):
+        dws_nb.load_design(write(tmp_path, '{"units": "mm",'))
+    with pytest.raises(ValueError, match="units: duplicate key"):
+        dws_nb.load_design(write(tmp_path, '{"units": "mm", "units": "mm"}'))
+    with pytest.raises(ValueError, match="a design must be a JSON object, got list"):
+        dws_nb.load_design(write(tmp_path, "[1, 2]"))
+    with pytest.raises(FileNotFoundError):
+        dws_nb.load_design(tmp_path / "missing.json")
+
+
+def test_toggle_at_the_design_position_is_rejected():
+    d = dws_nb.load_preset("fs_front")
+    L, U = d.lca_outer, d.uca_outer
+    # move the upper arm's pivots so the arm's outer joint moves along the upright axis's normal:
+    # put the upper arm's hinge on the line through U parallel to the upright -> tangent _|_ (U - L)
+    e = (U - L) / np.linalg.norm(U - L)
+    front = U - 250.0 * e + [120.0, 0.0, 0.0]
+    rear = U - 250.0 * e + [-120.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="the upper arm is at a toggle at the design position"):
+        dataclasses.replace(d, uca_front=front, uca_rear=rear)
+
+
+def test_lower_arm_vertical_cannot_drive_travel():
+    d = dws_nb.load_preset("fs_front")
+    with pytest.raises(ValueError, match="hardpoints.lca_outer: the lower arm's outer joint does not move vertically"):
+        dataclasses.replace(d, lca_outer=[0.0, 207.5, 500.0])
+
+
+# ----------------------------------------------------------------------------- the paper's model
+
+
+def test_paper_baseline_preset_is_the_paper_pose_scaled():
+    r = dws_nb.solve_paper()
+    d = dws_nb.load_preset("paper_baseline")
+    assert D.PAPER_UNIT_MM == 100.0
+    hp = D.hardpoints_from_paper(r)
+    for name, paper_name in D.PAPER_POINT_MAP.items():
+        p = r.points[paper_name]
+        assert hp[name] == pytest.approx(100.0 * np.array([-p[1], p[0], p[2]]), abs=1e-12)
+        assert getattr(d, name) == pytest.approx(hp[name], abs=1e-12)
+    # the wheel added to the paper's upright is carried by it: at the baseline it is the preset's
+    assert hp["wheel_center"] == pytest.approx(d.wheel_center, abs=1e-12)
+    assert hp["spindle_point"] == pytest.approx(d.spindle_point, abs=1e-12)
+
+
+def test_paper_pose_gives_caster_and_kpi_with_the_same_definitions():
+    betas = np.linspace(-0.8, 0.2, 11)
+    rs = dws_nb.solve_paper(beta=betas)
+    sa = M.steering_axis_from_paper(rs)
+    assert sa["caster_deg"].shape == (11,)
+    for k, b in enumerate(betas):
+        r = dws_nb.solve_paper(beta=float(b))
+        d = dws_nb.design_from_paper(r)
+        m = dws_nb.design_metrics(d)
+        assert m["caster_deg"] == pytest.approx(sa["caster_deg"][k], abs=1e-12)
+        assert m["kpi_deg"] == pytest.approx(sa["kpi_deg"][k], abs=1e-12)
+        # by hand: L -> U in paper axes is (dx, dy, dz); caster = atan2(-dx_iso, dz) = atan2(dy_paper, dz),
+        # kpi = atan2(-dy_iso, dz) = atan2(-dx_paper, dz)
+        k_paper = r.points["UprightU"] - r.points["UprightL"]
+        assert m["caster_deg"] == pytest.approx(np.degrees(np.arctan2(k_paper[1], k_paper[2])), abs=1e-12)
+        assert m["kpi_deg"] == pytest.approx(np.degrees(np.arctan2(-k_paper[0], k_paper[2])), abs=1e-12)
+    base = dws_nb.design_metrics(dws_nb.load_preset("paper_baseline"))
+    assert base["kpi_deg"] == pytest.approx(-7.5480, abs=1e-4)  # the paper's upright leans outboard at the top
+    assert base["caster_deg"] == pytest.approx(0.0, abs=1e-12)  # both joints at paper y = 1
+
+
+def test_paper_pose_that_does_not_assemble():
+    r = dws_nb.solve_paper(xRodout=0.2)
+    with pytest.raises(ValueError, match="did not assemble: Infeasible: the tie-rod loop"):
+        dws_nb.design_from_paper(r)
+    assert np.isnan(M.steering_axis_from_paper(r)["kpi_deg"])
+
+
+def test_save_keeps_permissions_and_writes_one_point_per_line(tmp_path):
+    d = dws_nb.load_preset("fs_front")
+    new = tmp_path / "new.json"
+    dws_nb.save_design(d, new)
+    assert new.stat().st_mode & 0o777 == D.NEW_FILE_MODE
+    assert '    "uca_front": [110.0, 255.0, 287.0],' in new.read_text(encoding="utf-8").splitlines()
+    old = tmp_path / "old.json"
+    old.write_text("{}", encoding="utf-8")
+    old.chmod(0o600)
+    dws_nb.save_design(d, old)
+    assert old.stat().st_mode & 0o777 == 0o600
+    assert D.preset_path("fs_front").read_text(encoding="utf-8") == D.design_json(d)  # presets are save_design's
+
+
+def test_non_utf8_file(tmp_path):
+    p = tmp_path / "latin1.json"
+    p.write_bytes(b'{"name": "\xe9"}')
+    with pytest.raises(ValueError, match="not UTF-8 text"):
+        dws_nb.load_design(p)

@@ -1,0 +1,281 @@
+import re
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+import dws_nb
+from dws_nb import design as D
+from dws_nb import metrics as M
+from dws_nb import solver as S
+
+MOVING = ("lca_outer", "uca_outer", "tie_outer", "wheel_center", "spindle_point")
+
+
+def preset_grid(name, n_travel=41, n_rack=9):
+    rng = D.PRESET_RANGES[name]
+    return np.linspace(*rng["travel_mm"], n_travel), np.linspace(*rng["rack_mm"], n_rack)
+
+
+# ----------------------------------------------------------------------------- invariants
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_travel_zero_reproduces_the_design(name):
+    d = dws_nb.load_preset(name)
+    for pose in (S.solve(d, 0.0, 0.0), S.solve(d, np.zeros(3), np.zeros(3))):
+        assert np.all(pose.status == "ok")
+        for n, p in d.hardpoints.items():
+            assert np.max(np.abs(pose.points[n] - p)) < 1e-10, n
+        assert np.max(np.abs(pose.lca_angle_rad)) < 1e-13
+        assert np.max(np.abs(pose.uca_angle_rad)) < 1e-12
+        assert np.max(np.abs(pose.spin_axis - d.spin_axis)) < 1e-13
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_presets_assemble_over_their_ranges_with_lengths_kept(name):
+    d = dws_nb.load_preset(name)
+    t, r = preset_grid(name)
+    T, R = np.meshgrid(t, r)
+    pose = S.solve(d, T, R)
+    assert pose.shape == T.shape and np.all(pose.status == "ok")
+    assert np.max(pose.residual_mm) < 1e-10  # every link length, rigid distance and the travel target
+    P = pose.points
+    dist = lambda a, b: np.linalg.norm(a - b, axis=-1)  # noqa: E731
+    assert np.max(np.abs(dist(P["tie_outer"], P["tie_inner"]) - np.linalg.norm(d.tie_outer - d.tie_inner))) < 1e-10
+    assert np.max(np.abs(dist(P["uca_outer"], P["lca_outer"]) - np.linalg.norm(d.uca_outer - d.lca_outer))) < 1e-10
+    assert np.max(np.abs(P["wheel_center"][..., 2] - d.wheel_center[2] - T)) < 1e-9  # the travel target
+    assert np.max(np.abs(P["tie_inner"][..., 1] - d.tie_inner[1] - R)) < 1e-12
+    for n in ("uca_front", "uca_rear", "lca_front", "lca_rear"):
+        assert np.array_equal(P[n], np.broadcast_to(getattr(d, n), T.shape + (3,)))
+    assert np.allclose(np.linalg.norm(pose.spin_axis, axis=-1), 1.0, atol=1e-14)
+
+
+def test_batch_equals_loop():
+    d = dws_nb.load_preset("car_sla_front")
+    t = np.linspace(-90.0, 90.0, 13)
+    r = np.linspace(-50.0, 50.0, 13)[::-1]
+    batch = S.solve(d, t, r)
+    for k in range(t.size):
+        one = S.solve(d, float(t[k]), float(r[k]))
+        assert one.status == batch.status[k]
+        for n in MOVING + ("damper_outer",):
+            np.testing.assert_allclose(one.points[n], batch.points[n][k], atol=1e-11)
+        assert one.lca_angle_rad == pytest.approx(batch.lca_angle_rad[k], abs=1e-14)
+
+
+def test_up_sweep_equals_down_sweep_and_no_jumps():
+    d = dws_nb.load_preset("fs_front")
+    t = np.linspace(-30.0, 30.0, 121)
+    up = S.solve(d, t, 7.5)
+    down = S.solve(d, t[::-1], 7.5)
+    for n in MOVING:
+        assert np.array_equal(up.points[n], down.points[n][::-1])
+    steps = np.linalg.norm(np.diff(up.points["tie_outer"], axis=0), axis=-1)
+    assert steps.max() < 2.0 * np.median(steps)  # one branch, no jump to the other assembly
+
+
+def test_shapes_broadcast_and_empty_input():
+    d = dws_nb.load_preset("fs_front")
+    pose = S.solve(d, np.array([[-10.0], [0.0]]), np.array([-5.0, 0.0, 5.0]))
+    assert pose.shape == (2, 3) and pose.points["wheel_center"].shape == (2, 3, 3)
+    assert len(pose.message) == 6 and pose.residual_mm.shape == (2, 3)
+    empty = S.solve(d, np.zeros(0), 0.0)
+    assert empty.shape == (0,) and empty.points["tie_outer"].shape == (0, 3)
+
+
+def test_inputs_are_not_mutated():
+    d = dws_nb.load_preset("fs_front")
+    t = np.linspace(-10.0, 10.0, 5)
+    keep = t.copy()
+    S.solve(d, t, t)
+    assert np.array_equal(t, keep)
+
+
+def test_lca_angle_pose_matches_the_travel_pose():
+    d = dws_nb.load_preset("car_sla_front")
+    pose = S.solve(d, np.linspace(-80.0, 80.0, 9), 20.0)
+    again = S.solve_lca_angle(d, pose.lca_angle_rad, 20.0)
+    assert np.allclose(again.travel_mm, pose.travel_mm, atol=1e-9)
+    for n in MOVING:
+        assert np.max(np.abs(again.points[n] - pose.points[n])) < 1e-12
+    # + lca angle is bump
+    assert np.all(np.diff(pose.lca_angle_rad) > 0)
+
+
+# ----------------------------------------------------------------------------- an independent method
+
+
+def least_squares_solver(d):
+    """A plain rigid-body solve: the upright's rotation vector and translation (6 unknowns),
+    five link lengths and the travel target (6 residuals), scipy least_squares."""
+    L0 = d.lca_outer
+    body = np.array([getattr(d, n) for n in MOVING]) - L0
+    lengths = [np.linalg.norm(L0 - d.lca_front), np.linalg.norm(L0 - d.lca_rear),
+               np.linalg.norm(d.uca_outer - d.uca_front), np.linalg.norm(d.uca_outer - d.uca_rear),
+               np.linalg.norm(d.tie_outer - d.tie_inner)]
+
+    def points(x):
+        return Rotation.from_rotvec(x[:3]).apply(body) + L0 + x[3:]
+
+    def residual(x, travel, rack):
+        L, U, T, W, _ = points(x)
+        tie_inner = d.tie_inner + np.array([0.0, rack, 0.0])
+        return np.array([np.linalg.norm(L - d.lca_front) - lengths[0], np.linalg.norm(L - d.lca_rear) - lengths[1],
+                         np.linalg.norm(U - d.uca_front) - lengths[2], np.linalg.norm(U - d.uca_rear) - lengths[3],
+                         np.linalg.norm(T - tie_inner) - lengths[4], W[2] - d.wheel_center[2] - travel])
+
+    def solve(travel, rack, x0):
+        sol = least_squares(residual, x0, args=(travel, rack), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        return sol.x, points(sol.x), np.max(np.abs(residual(sol.x, travel, rack)))
+
+    return solve
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_least_squares_rigid_body_solve_agrees_to_1e_9_mm(name):
+    d = dws_nb.load_preset(name)
+    t, r = preset_grid(name, n_travel=21, n_rack=3)
+    solve = least_squares_solver(d)
+    worst = 0.0
+    for rack in r:
+        pose = S.solve(d, t, rack)
+        x = np.zeros(6)  # continuation outwards from the design, on its branch
+        for order in (np.flatnonzero(t >= 0), np.flatnonzero(t < 0)[::-1]):
+            x = np.zeros(6)
+            for i in order:
+                x, P, res = solve(t[i], rack, x)
+                assert res < 1e-11
+                ours = np.array([pose.points[n][i] for n in MOVING])
+                worst = max(worst, float(np.max(np.abs(ours - P))))
+    assert worst < 1e-9
+
+
+# ----------------------------------------------------------------------------- failure paths
+
+
+def test_bad_inputs_raise():
+    d = dws_nb.load_preset("fs_front")
+    with pytest.raises(ValueError, match="travel_mm must be finite"):
+        S.solve(d, np.nan)
+    with pytest.raises(ValueError, match="rack_mm must be a number or an array of numbers"):
+        S.solve(d, 0.0, "left")
+    with pytest.raises(ValueError, match="travel_mm must be a number"):
+        S.solve(d, True)
+    with pytest.raises(ValueError, match=r"travel_mm \(3,\) and rack_mm \(2,\) do not broadcast"):
+        S.solve(d, np.zeros(3), np.zeros(2))
+    with pytest.raises(ValueError, match="design must be a dws_nb Design, got dict"):
+        S.solve({}, 0.0)
+
+
+def _number(text, after):
+    return float(re.search(after + r" (-?[0-9.e+-]+) mm", text).group(1))
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_out_of_reach_travel_says_where_the_limit_is(name):
+    d = dws_nb.load_preset(name)
+    for target, sign in ((400.0, 1.0), (-400.0, -1.0)):
+        r = S.solve(d, target, 0.0)
+        assert r.status == "infeasible" and np.isnan(r.residual_mm)
+        assert np.all(np.isnan(r.points["wheel_center"])) and np.isnan(r.lca_angle_rad)
+        msg = r.message
+        assert msg.startswith(f"Infeasible at travel {target:g} mm, rack 0 mm: out of reach")
+        assert "toggle" in msg and ("upper loop" in msg or "tie-rod loop" in msg)
+        limit = _number(msg, "limited to")
+        assert _number(msg, "the target is") == pytest.approx(abs(target - limit), rel=1e-2)
+        # the limit is the real one: just inside assembles, just beyond does not
+        assert S.solve(d, limit - sign * 0.01, 0.0).status == "ok"
+        assert S.solve(d, limit + sign * 0.01, 0.0).status == "infeasible"
+
+
+def test_rack_beyond_reach_says_the_tie_rod_misses_by_how_much():
+    d = dws_nb.load_preset("fs_front")
+    r = S.solve(d, 0.0, 400.0)
+    assert r.status == "infeasible"
+    assert "the tie-rod loop (the tie rod, 335.6 mm long, to the steering arm) cannot close" in r.message
+    gap = float(re.search(r"misses by ([0-9.e+]+) mm", r.message).group(1))
+    # by hand: with the arms at the design (the first guess for travel 0), tie_outer can only
+    # turn about the axis L-U; sample that circle and compare with the tie rod's length
+    L, U, T = d.lca_outer, d.uca_outer, d.tie_outer
+    e = (U - L) / np.linalg.norm(U - L)
+    c = L + np.dot(T - L, e) * e
+    g = T - c
+    h = np.cross(e, g)
+    phi = np.linspace(0.0, 2 * np.pi, 400001)
+    circle = c + np.cos(phi)[:, None] * g + np.sin(phi)[:, None] * h
+    dists = np.linalg.norm(circle - (d.tie_inner + [0.0, 400.0, 0.0]), axis=1)
+    length = np.linalg.norm(T - d.tie_inner)
+    expected = max(dists.min() - length, length - dists.max())
+    assert gap == pytest.approx(expected, rel=2e-3)
+
+
+def test_the_two_loops_that_cannot_close_are_named():
+    d = dws_nb.load_preset("paper_baseline")
+    upper = S.solve_lca_angle(d, -0.75)
+    assert upper.status == "infeasible"
+    assert upper.message.startswith("Infeasible at lower-arm angle -0.75 rad, rack 0 mm: the upper loop (the upright, "
+                                    "120.0 mm between its ball joints, to the upper arm) cannot close; it misses by")
+    tie = S.solve_lca_angle(d, 2.6)
+    assert tie.status == "infeasible" and "the tie-rod loop (the tie rod, 180.0 mm long" in tie.message
+
+
+def test_toggle_is_singular_with_undefined_rates():
+    d = dws_nb.load_preset("paper_baseline")
+    lo, hi = -0.6, -0.75  # assembles at lo, the upper loop cannot close at hi
+    assert S.solve_lca_angle(d, lo).status == "ok" and S.solve_lca_angle(d, hi).status == "infeasible"
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if S.solve_lca_angle(d, mid).status == "infeasible" else (mid, hi)
+    r = S.solve_lca_angle(d, lo)
+    assert r.status == "singular"
+    assert "the upper loop is at a toggle" in r.message and "rates per mm of travel are undefined" in r.message
+    assert r.residual_mm < 1e-9
+    out = M.compute(r)  # the metrics of a singular pose: angles defined, rates NaN with the reason
+    assert np.isnan(out["camber_gain_deg_per_mm"]) and np.isnan(out["fvic_y_mm"])
+    assert np.isfinite(out["camber_deg"]) and np.isfinite(out["kpi_deg"])
+    assert "rates per mm of travel are undefined at a toggle" in out.reasons["camber_gain_deg_per_mm"]
+
+
+def test_prepared_models_do_not_outlive_their_design():
+    import gc
+    import weakref
+
+    d = D.mirror(dws_nb.load_preset("fs_front"))
+    S.solve(d, 1.0)
+    ref = weakref.ref(d)
+    assert d in S._MODELS
+    del d
+    gc.collect()
+    assert ref() is None
+
+
+def _connected_reach(d, rack, sign, step=2e-5):
+    """Independently: scan the lower arm's angle from the design outwards at this rack and
+    return the travel where the linkage first stops closing or the travel first turns back."""
+    theta = np.arange(0.0, sign * 3.2, sign * step)
+    p = S.solve_lca_angle(d, theta, rack)
+    stop = np.flatnonzero(~p.ok)
+    t = p.travel_mm[: stop[0] if stop.size else theta.size]
+    back = np.flatnonzero(np.diff(t) * sign <= 0.0)
+    return t[: back[0] + 1 if back.size else t.size][-1]
+
+
+@pytest.mark.parametrize("name, rack", [("paper_baseline", -20.0), ("paper_baseline", 20.0), ("fs_front", 40.0),
+                                        ("car_sla_front", -40.0)])
+def test_reach_is_the_part_of_the_branch_connected_to_the_design(name, rack):
+    """Where the travel folds (turns back, or a loop opens and closes again) the solver stays
+    on the part connected to the design: the limit it reports is the first one outwards."""
+    d = dws_nb.load_preset(name)
+    for sign in (1.0, -1.0):
+        msg = S.solve(d, sign * 1000.0, rack).message
+        limit = float(re.search(r"(?:limited to|beyond travel) (-?[0-9.]+) mm", msg).group(1))
+        assert limit == pytest.approx(_connected_reach(d, rack, sign), abs=0.5)  # sqrt-steep near toggles
+    if name == "paper_baseline" and rack < 0:
+        # the paper's corner at rack -20: the tie-rod loop opens at 51.36 mm and closes again
+        # further on, where the travel reaches 55.8 mm; 53 mm is out of reach on the design's part
+        r = S.solve(d, [51.0, 53.0], rack)
+        assert r.status.tolist() == ["ok", "infeasible"]
+        assert "limited to 51.359 mm" in r.message[1]
+        assert r.lca_angle_rad[0] < 0.4
