@@ -115,9 +115,9 @@ def open_app(page, url: str, timeout_ms: float = 60_000) -> float:
     return time.monotonic() - t0
 
 
-def scene_colour_counts(page) -> dict[str, int]:
+def scene_colour_counts(page, selector: str = ".dws-scene canvas") -> dict[str, int]:
     """Count canvas pixels near each link colour (screenshot of the 3D view, decoded in-page)."""
-    png = page.locator(".dws-scene canvas").first.screenshot()
+    png = page.locator(selector).first.screenshot()
     return page.evaluate(
         """async (b64) => {
           const img = new Image(); img.src = 'data:image/png;base64,' + b64; await img.decode();
@@ -136,9 +136,9 @@ def scene_colour_counts(page) -> dict[str, int]:
         }""", __import__("base64").b64encode(png).decode())
 
 
-def set_slider(page, name: str, value: float) -> None:
+def set_slider(page, name: str, value: float, scope: str = "") -> None:
     """Type a value into the slider's readout box, as a user can, and commit it with Enter."""
-    box = page.locator(f".dws-slider-{name} .widget-readout").first
+    box = page.locator(f"{scope} .dws-slider-{name} .widget-readout".strip()).first
     if not box.is_visible():  # open the slider's accordion section first, as a user would
         from dws_nb.paper import PARAMETER_BY_NAME
         title = PARAMETER_BY_NAME[name].group.capitalize()

@@ -85,6 +85,29 @@ def test_app_draws_the_linkage_and_follows_the_sliders(server):
     assert load_s < 60
 
 
+def test_hardpoint_mode_in_the_browser(server):
+    url, _ = server
+    with browser_page() as (page, console):
+        open_app(page, url)
+        page.get_by_text("Hardpoints (mm)").click()
+        page.wait_for_selector(".dws-mode-hardpoint .dws-scene canvas", timeout=60_000)
+        page.wait_for_timeout(1000)
+        readout = page.locator(".dws-mode-hardpoint .dws-readout")
+        assert "camber_deg" in readout.inner_text() and "roll_center_z_mm" in readout.inner_text()
+        colours = scene_colour_counts(page, ".dws-mode-hardpoint .dws-scene canvas")
+        for c in ("red", "purple", "green", "black"):
+            assert colours[c] > 100, colours
+        before = readout.inner_text()
+        set_slider(page, "travel_mm", 25, scope=".dws-mode-hardpoint")
+        page.wait_for_function(
+            "(t) => document.querySelector('.dws-mode-hardpoint .dws-readout').innerText !== t", arg=before)
+        assert "travel 25 mm" in page.locator(".dws-mode-hardpoint .dws-status").inner_text()
+        page.screenshot(path=str(ARTIFACTS / "app_hardpoints.png"), full_page=True)
+        assert not WIDGET_ERRORS.search(page.locator("body").inner_text())
+        bad = [m for m in console if m.startswith(("error", "pageerror")) and not HARMLESS.search(m)]
+        assert bad == []
+
+
 def test_a_blank_canvas_fails_the_pixel_check(server):
     """The colour check can fail: with WebGL off nothing of the linkage is drawn."""
     import app_harness

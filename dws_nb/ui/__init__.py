@@ -1,5 +1,5 @@
 """The app: the only package that imports ipywidgets, pythreejs or bqplot."""
 
-from .explorer import PaperExplorer, build_explorer
+from .explorer import Explorer, PaperExplorer, build_explorer
 
-__all__ = ["PaperExplorer", "build_explorer"]
+__all__ = ["Explorer", "PaperExplorer", "build_explorer"]

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import paper
 from .controls import grouped, paper_sliders, slider_value
-from .scene import VIEWS, SuspensionScene
+from .scene import PAPER, SuspensionScene
 
 #: beta values of the live curves (rad): the whole slider range.
 CURVE_BETA = np.linspace(-np.pi, np.pi, 181)
@@ -65,7 +65,7 @@ class PaperExplorer:
         self.reset_button = w.Button(description="Reset to Table 2", icon="undo",
                                      tooltip="Put every slider back to the paper's Table 2 baseline")
         self.reset_button.add_class("dws-reset")
-        self.view_buttons = w.ToggleButtons(options=list(VIEWS), value="3D", description="View",
+        self.view_buttons = w.ToggleButtons(options=list(PAPER.views), value="3D", description="View",
                                             style={"button_width": "60px"})
         self.view_buttons.add_class("dws-views")
         self.solution_picker = w.Dropdown(options=[("—", 0)], value=0, description="Assembly",
@@ -77,7 +77,7 @@ class PaperExplorer:
         self.readout.add_class("dws-readout")
 
         first = paper.solve_paper()
-        self.scene = SuspensionScene(first.points, width, height)
+        self.scene = SuspensionScene(first.points, PAPER, width, height)
         self._build_curves()
         self.result: paper.PaperSolution = first
         self.shown_unknowns: dict | None = None
@@ -193,6 +193,28 @@ class PaperExplorer:
         self.readout.value = _readout_html(r, shown, self.solve_ms)
 
 
+class Explorer:
+    """The app: paper mode, and hardpoint mode built when its tab is first opened."""
+
+    def __init__(self, width: int = 640, height: int = 480):
+        self.paper = PaperExplorer(width, height)
+        self.paper.widget.add_class("dws-mode-paper")
+        self.hardpoint = None
+        self._size = (width, height)
+        self.tabs = w.Tab(children=[self.paper.widget, w.HTML("Loading the hardpoint model...")],
+                          titles=("Paper model", "Hardpoints (mm)"))
+        self.tabs.add_class("dws-tabs")
+        self.tabs.observe(self._on_tab, names="selected_index")
+        self.widget = self.tabs
+
+    def _on_tab(self, change) -> None:
+        if change["new"] == 1 and self.hardpoint is None:
+            from .hardpoint_mode import HardpointExplorer  # noqa: PLC0415  (built on demand: faster page load)
+
+            self.hardpoint = HardpointExplorer(width=self._size[0], height=self._size[1])
+            self.tabs.children = [self.paper.widget, self.hardpoint.widget]
+
+
 def build_explorer(width: int = 640, height: int = 480) -> w.Widget:
     """The whole app as one widget (what the notebook displays)."""
-    return PaperExplorer(width, height).widget
+    return Explorer(width, height).widget

@@ -11,6 +11,7 @@ Axes are the paper's (x lateral, y longitudinal, z up); the camera's up is +z.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
@@ -22,30 +23,69 @@ GREEN = (0.0, 0.7, 0.0)
 BLACK = (0.0, 0.0, 0.0)
 ORANGE = (1.0, 0.55, 0.0)
 
-#: (from, to, colour) of every drawn link, in paper point names.
-LINKS: tuple[tuple[str, str, tuple[float, float, float]], ...] = (
-    ("UCAinF", "UCAout", RED), ("UCAinR", "UCAout", RED),
-    ("LCAinF", "LCAout", PURPLE), ("LCAinR", "LCAout", PURPLE),
-    ("LCAout", "UprightL", GREEN), ("UprightL", "UprightU", GREEN),
-    ("UprightL", "UprightS", GREEN), ("UprightU", "UprightS", GREEN),
-    ("Rodin", "Rodout", BLACK),
-    ("UCAout", "UprightU", ORANGE), ("Rodout", "UprightS", ORANGE),  # zero length once closed
-)
-JOINTS: tuple[tuple[str, tuple[float, float, float]], ...] = (
-    ("UCAinF", RED), ("UCAinR", RED), ("UCAout", RED),
-    ("LCAinF", PURPLE), ("LCAinR", PURPLE), ("LCAout", PURPLE),
-    ("UprightL", GREEN), ("UprightU", GREEN), ("UprightS", GREEN),
-    ("Rodin", BLACK), ("Rodout", BLACK),
-)
-JOINT_INDEX = {name: k for k, (name, _) in enumerate(JOINTS)}
+GREY = (0.35, 0.35, 0.35)
+LIGHT = (0.6, 0.6, 0.6)
+Colour = tuple[float, float, float]
 
-#: Camera directions (from target to camera) of the view buttons, paper axes.
-VIEWS: dict[str, tuple[float, float, float]] = {
-    "front": (0.0, -1.0, 0.0),   # looking along +y (longitudinal)
-    "side": (1.0, 0.0, 0.0),     # from outboard
-    "top": (0.0, 0.0, 1.0),
-    "3D": (1.0, -1.4, 0.8),
-}
+
+@dataclass(frozen=True)
+class Layout:
+    """What a scene draws: links ``(from, to, colour)`` and joints ``(name, colour)`` by
+    point name, the camera directions of the view buttons, the axis labels, and the
+    factor from the model's length unit to scene units."""
+
+    links: tuple[tuple[str, str, Colour], ...]
+    joints: tuple[tuple[str, Colour], ...]
+    views: dict[str, tuple[float, float, float]]
+    labels: tuple[tuple[str, tuple[float, float, float]], ...]
+    scale: float = 1.0
+    wheel_segments: int = 0  # > 0: draw a wheel circle from "wheel_center", the spin axis and its radius
+
+    @property
+    def joint_index(self) -> dict[str, int]:
+        return {name: k for k, (name, _) in enumerate(self.joints)}
+
+
+#: The paper's drawSuspension, in its point names and axes (x lateral, y longitudinal, z up).
+PAPER = Layout(
+    links=(
+        ("UCAinF", "UCAout", RED), ("UCAinR", "UCAout", RED),
+        ("LCAinF", "LCAout", PURPLE), ("LCAinR", "LCAout", PURPLE),
+        ("LCAout", "UprightL", GREEN), ("UprightL", "UprightU", GREEN),
+        ("UprightL", "UprightS", GREEN), ("UprightU", "UprightS", GREEN),
+        ("Rodin", "Rodout", BLACK),
+        ("UCAout", "UprightU", ORANGE), ("Rodout", "UprightS", ORANGE),  # zero length once closed
+    ),
+    joints=(
+        ("UCAinF", RED), ("UCAinR", RED), ("UCAout", RED),
+        ("LCAinF", PURPLE), ("LCAinR", PURPLE), ("LCAout", PURPLE),
+        ("UprightL", GREEN), ("UprightU", GREEN), ("UprightS", GREEN),
+        ("Rodin", BLACK), ("Rodout", BLACK),
+    ),
+    views={"front": (0.0, -1.0, 0.0), "side": (1.0, 0.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.0, -1.4, 0.8)},
+    labels=(("x lateral", (1.35, 0, 0)), ("y", (0, 1.2, 0)), ("z up", (0, 0, 1.2))),
+)
+
+#: A hardpoint design (ISO 8855: x forward, y left, z up; mm drawn at 1 scene unit per 150 mm).
+HARDPOINTS = Layout(
+    links=(
+        ("uca_front", "uca_outer", RED), ("uca_rear", "uca_outer", RED),
+        ("lca_front", "lca_outer", PURPLE), ("lca_rear", "lca_outer", PURPLE),
+        ("lca_outer", "uca_outer", GREEN), ("lca_outer", "tie_outer", GREEN), ("uca_outer", "tie_outer", GREEN),
+        ("lca_outer", "wheel_center", GREEN), ("uca_outer", "wheel_center", GREEN),
+        ("tie_inner", "tie_outer", BLACK),
+        ("wheel_center", "spindle_point", GREY),
+    ),
+    joints=(
+        ("uca_front", RED), ("uca_rear", RED), ("uca_outer", RED),
+        ("lca_front", PURPLE), ("lca_rear", PURPLE), ("lca_outer", PURPLE),
+        ("tie_inner", BLACK), ("tie_outer", BLACK), ("wheel_center", GREY),
+    ),
+    views={"front": (1.0, 0.0, 0.0), "side": (0.0, 1.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.3, 1.2, 0.8)},
+    labels=(("x forward", (1.6, 0, 0)), ("y left", (0, 1.4, 0)), ("z up", (0, 0, 1.3))),
+    scale=1.0 / 150.0,
+    wheel_segments=36,
+)
 
 
 def look_at_quaternion(position, target, up=(0.0, 0.0, 1.0)) -> tuple[float, float, float, float]:
@@ -76,52 +116,78 @@ def look_at_quaternion(position, target, up=(0.0, 0.0, 1.0)) -> tuple[float, flo
     return tuple(float(c) for c in q)
 
 
-def link_positions(points: Mapping[str, np.ndarray], center: np.ndarray) -> np.ndarray:
-    """Segment end points ``(len(LINKS), 2, 3)`` (float32), shifted by ``-center``."""
-    return np.array([[points[a], points[b]] for a, b, _ in LINKS], dtype=np.float32) - center.astype(np.float32)
+def wheel_circle(center, axis, radius: float, n: int) -> np.ndarray:
+    """``n`` segments ``(n, 2, 3)`` of the circle of ``radius`` about ``center`` normal to ``axis``."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(a, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    t = np.linspace(0.0, 2 * np.pi, n + 1)
+    ring = np.asarray(center, float) + radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
+    return np.stack([ring[:-1], ring[1:]], axis=1)
 
 
-def joint_positions(points: Mapping[str, np.ndarray], center: np.ndarray) -> np.ndarray:
-    return np.array([points[n] for n, _ in JOINTS], dtype=np.float32) - center.astype(np.float32)
+def link_positions(layout: Layout, points: Mapping[str, np.ndarray], center: np.ndarray,
+                   wheel: tuple | None = None) -> np.ndarray:
+    """Segment end points ``(n, 2, 3)`` (float32, scene units), shifted by ``-center``."""
+    segs = np.array([[points[a], points[b]] for a, b, _ in layout.links], dtype=float)
+    if layout.wheel_segments:
+        segs = np.concatenate([segs, wheel_circle(*wheel, layout.wheel_segments)]) if wheel is not None else \
+            np.concatenate([segs, np.repeat(segs[-1:], layout.wheel_segments, axis=0)])
+    return ((segs - center) * layout.scale).astype(np.float32)
 
 
-def joint_colors(broken: tuple = ()) -> np.ndarray:
-    colors = np.array([c for _, c in JOINTS], dtype=np.float32)
+def link_colors(layout: Layout) -> np.ndarray:
+    colours = [(c, c) for *_, c in layout.links] + [(LIGHT, LIGHT)] * layout.wheel_segments
+    return np.array(colours, dtype=np.float32)
+
+
+def joint_positions(layout: Layout, points: Mapping[str, np.ndarray], center: np.ndarray) -> np.ndarray:
+    return ((np.array([points[n] for n, _ in layout.joints], dtype=float) - center) * layout.scale).astype(np.float32)
+
+
+def joint_colors(layout: Layout, broken: tuple = ()) -> np.ndarray:
+    colors = np.array([c for _, c in layout.joints], dtype=np.float32)
+    index = layout.joint_index
     for a, b, *_ in broken:
-        colors[JOINT_INDEX[a]] = ORANGE
-        colors[JOINT_INDEX[b]] = ORANGE
+        colors[index[a]] = ORANGE
+        colors[index[b]] = ORANGE
     return colors
 
 
 class SuspensionScene:
     """The 3D view: one renderer, one scene, updated in place by :meth:`show`."""
 
-    def __init__(self, points: Mapping[str, np.ndarray], width: int = 640, height: int = 480):
+    def __init__(self, points: Mapping[str, np.ndarray], layout: Layout = PAPER, width: int = 640,
+                 height: int = 480, wheel: tuple | None = None, ground_z: float | None = None):
+        """``wheel`` is ``(centre, spin axis, radius)`` for layouts that draw one; the ground
+        grid is at ``ground_z`` (model units), else under the lowest joint."""
+        self.layout = layout
         # Centre the drawing on the starting pose so the default camera target (the
         # origin) is the linkage: camera calls made from Python are lost in Voila.
-        self.center = np.mean([points[n] for n, _ in JOINTS], axis=0)
-        self.links = three.LineSegmentsGeometry(
-            positions=link_positions(points, self.center),
-            colors=np.array([[c, c] for *_, c in LINKS], dtype=np.float32))
-        self.link_mesh = three.LineSegments2(
-            self.links, three.LineMaterial(linewidth=5, vertexColors="VertexColors"))
+        self.center = np.mean([points[n] for n, _ in layout.joints], axis=0)
+        self.links = three.LineSegmentsGeometry(positions=link_positions(layout, points, self.center, wheel),
+                                                colors=link_colors(layout))
+        self.link_mesh = three.LineSegments2(self.links, three.LineMaterial(linewidth=5, vertexColors="VertexColors"))
         self.link_mesh.frustumCulled = False
-        self._joint_pos = three.BufferAttribute(array=joint_positions(points, self.center))
-        self._joint_col = three.BufferAttribute(array=joint_colors())
+        self._joint_pos = three.BufferAttribute(array=joint_positions(layout, points, self.center))
+        self._joint_col = three.BufferAttribute(array=joint_colors(layout))
         self._broken: tuple = ()
         self.joints = three.Points(
             three.BufferGeometry(attributes={"position": self._joint_pos, "color": self._joint_col}),
             three.PointsMaterial(size=14, sizeAttenuation=False, vertexColors="VertexColors"))
         self.joints.frustumCulled = False
 
-        ground_z = -self.center[2]
+        origin = -self.center * layout.scale
+        if ground_z is None:
+            ground_z = min(float(points[n][2]) for n, _ in layout.joints)
         grid = three.GridHelper(8, 16, "#9a9a9a", "#d0d0d0")
         grid.rotation = (np.pi / 2, 0.0, 0.0, "XYZ")  # three.js grids lie in XZ; ours in XY
-        grid.position = (0.0, 0.0, float(ground_z))
+        grid.position = (0.0, 0.0, float((ground_z - self.center[2]) * layout.scale))
         axes = three.AxesHelper(1.0)
-        axes.position = tuple(float(c) for c in -self.center)
-        labels = [self._label(text, tuple(-self.center + d)) for text, d in
-                  (("x lateral", (1.35, 0, 0)), ("y", (0, 1.2, 0)), ("z up", (0, 0, 1.2)))]
+        axes.position = tuple(float(c) for c in origin)
+        labels = [self._label(text, tuple(origin + np.asarray(d))) for text, d in layout.labels]
 
         self.camera = three.PerspectiveCamera(fov=40, aspect=width / height, near=0.05, far=200, up=(0, 0, 1))
         self.controls = three.OrbitControls(controlling=self.camera, target=(0.0, 0.0, 0.0))
@@ -144,8 +210,8 @@ class SuspensionScene:
         return sprite
 
     def view(self, name: str, distance: float = 7.0) -> None:
-        """Put the camera on one of ``VIEWS``, looking at the linkage."""
-        d = np.asarray(VIEWS[name], float)
+        """Put the camera on one of the layout's views, looking at the linkage."""
+        d = np.asarray(self.layout.views[name], float)
         position = distance * d / np.linalg.norm(d)
         up = (0.0, 1.0, 0.0) if name == "top" else (0.0, 0.0, 1.0)
         with self.camera.hold_sync():
@@ -153,12 +219,11 @@ class SuspensionScene:
             self.camera.quaternion = look_at_quaternion(position, (0.0, 0.0, 0.0), up)
         self.controls.target = (0.0, 0.0, 0.0)
 
-    def show(self, points: Mapping[str, np.ndarray], broken: tuple = ()) -> None:
+    def show(self, points: Mapping[str, np.ndarray], broken: tuple = (), wheel: tuple | None = None) -> None:
         """Move the linkage to ``points``; ``broken`` joints (pairs of names) turn orange."""
-        with self.links.hold_sync():
-            self.links.positions = link_positions(points, self.center)
-        self._joint_pos.array = joint_positions(points, self.center)
+        self.links.positions = link_positions(self.layout, points, self.center, wheel)
+        self._joint_pos.array = joint_positions(self.layout, points, self.center)
         names = tuple((a, b) for a, b, *_ in broken)
         if names != self._broken:
-            self._joint_col.array = joint_colors(broken)
+            self._joint_col.array = joint_colors(self.layout, broken)
             self._broken = names
