@@ -17,55 +17,22 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 import platform
 import time
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.spatial.transform import Rotation
 
 import dws_nb
 from dws_nb import design as D
 from dws_nb import metrics as M
 from dws_nb import solver as S
 
-MOVING = ("lca_outer", "uca_outer", "tie_outer", "wheel_center", "spindle_point")
-
-
-def median_s(fn, repeat: int) -> float:
-    for _ in range(5):
-        fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
-
-
-def least_squares_corner(d: D.Design):
-    L0 = d.lca_outer
-    body = np.array([getattr(d, n) for n in MOVING]) - L0
-    lengths = [np.linalg.norm(L0 - d.lca_front), np.linalg.norm(L0 - d.lca_rear),
-               np.linalg.norm(d.uca_outer - d.uca_front), np.linalg.norm(d.uca_outer - d.uca_rear),
-               np.linalg.norm(d.tie_outer - d.tie_inner)]
-
-    def points(x):
-        return Rotation.from_rotvec(x[:3]).apply(body) + L0 + x[3:]
-
-    def residual(x, travel, rack):
-        L, U, T, W, _ = points(x)
-        tie_inner = d.tie_inner + np.array([0.0, rack, 0.0])
-        return np.array([np.linalg.norm(L - d.lca_front) - lengths[0], np.linalg.norm(L - d.lca_rear) - lengths[1],
-                         np.linalg.norm(U - d.uca_front) - lengths[2], np.linalg.norm(U - d.uca_rear) - lengths[3],
-                         np.linalg.norm(T - tie_inner) - lengths[4], W[2] - d.wheel_center[2] - travel])
-
-    def solve(travel, rack, x0):
-        sol = least_squares(residual, x0, args=(travel, rack), method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        return sol.x, points(sol.x)
-
-    return solve
-
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE), str(HERE.parent / "tests")]
+from _timing import median_s  # noqa: E402
+from reference import MOVING, least_squares_solver  # noqa: E402
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -103,13 +70,13 @@ def main() -> None:
     print(f"{args.grid} x {args.grid} travel x rack grid, all outputs (sweep): {n / best_table:12,.0f} poses/s "
           f"(table of {table.n_rows} rows x {len(table)} columns)   (target >= 1e5/s)")
 
-    solve_ls = least_squares_corner(d)
+    solve_ls = least_squares_solver(d)
     order = np.argsort(np.abs(travel), kind="stable")  # outwards from the design, warm-started
     x = np.zeros(6)
     ls_points = np.empty((travel.size, len(MOVING), 3))
     t0 = time.perf_counter()
     for i in order:
-        x, P = solve_ls(float(travel[i]), 0.0, x if travel[i] != 0.0 else np.zeros(6))
+        x, P, _ = solve_ls(float(travel[i]), 0.0, x if travel[i] != 0.0 else np.zeros(6))
         ls_points[i] = P
     t_ls = (time.perf_counter() - t0) / travel.size
     t_ours_pose = median_s(lambda: S.solve(d, travel, 0.0), args.repeat) / travel.size

@@ -13,6 +13,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 import platform
 import time
 
@@ -22,16 +24,8 @@ from scipy.optimize import root
 import dws_nb
 from dws_nb import _ops, paper
 
-
-def median_us(fn, repeat: int) -> float:
-    for _ in range(20):
-        fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times) * 1e6)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import median_s  # noqa: E402
 
 
 def main() -> None:
@@ -46,8 +40,8 @@ def main() -> None:
         r = dws_nb.solve_paper(beta=-0.4)
         return [(a.unknowns, a.residual, a.points) for a in r.solutions]
 
-    t_full = median_us(full_solve, args.repeat)
-    t_core = median_us(lambda: dws_nb.solve_paper(beta=-0.4), args.repeat)
+    t_full = median_s(full_solve, args.repeat) * 1e6
+    t_core = median_s(lambda: dws_nb.solve_paper(beta=-0.4), args.repeat) * 1e6
     print(f"one full solve, all solutions + residuals + points (median of {args.repeat}): {t_full:8.1f} us")
     print(f"one solve, chosen solution only (median of {args.repeat}):                 {t_core:8.1f} us")
 

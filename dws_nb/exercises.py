@@ -423,7 +423,7 @@ def _check_one_gain(value: Any, length: float) -> CheckResult:
                       "the front view is the x-z plane (y is longitudinal in the paper's frame): use dx, not dy.")
     if g * ref < 0:
         return _wrong(f"{name}: your {g:.4f} has the wrong sign and size.",
-                      f"as beta increases the lower arm's outer joint goes down (rebound); work out whether the "
+                      "as beta increases the lower arm's outer joint goes down (rebound); work out whether the "
                       "upright's top then moves inboard or outboard, and check your camber's sign rule.")
     return _wrong(f"{name}: your {g:.4f} has the right sign but is {g / ref:.2f} times the right value.",
                   "use a central difference with a small step (about 1e-4 rad) and keep the other parameters "

@@ -35,14 +35,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _ops as V
+from ._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .geometry import (
-    as_vectors,
     homogeneous,
     rot3D,
     rot3DZXY,
-    rotY,
     transform_points,
-    unit,
 )
 
 Array = NDArray[np.float64]
@@ -151,8 +149,6 @@ GIMBAL_TOL = 1e-9
 #: Tolerance on the domain bounds (rad), so a solution on a bound is not lost to round-off.
 DOMAIN_TOL = 1e-12
 
-STATUS_OK, STATUS_INFEASIBLE, STATUS_SINGULAR = 0, 1, 2
-STATUS_NAMES = np.array(["ok", "infeasible", "singular"])
 
 # --------------------------------------------------------------------------------------
 # Frames (section 3.2.2-3.2.3, 3.4.4)
@@ -704,7 +700,7 @@ def _points_array(pts: Mapping[str, V.Vec], o=V.ARRAY) -> dict[str, Array]:
 
 
 @dataclass(frozen=True, eq=False)
-class PaperSolution:
+class PaperSolution(StatusMixin):
     """What :func:`solve_paper` returns, for scalar parameters or arrays of shape ``S``.
 
     Attributes
@@ -738,21 +734,6 @@ class PaperSolution:
         if self._given_kernel is not None and not self._given_kernel["pruned"]:
             return self._given_kernel
         return _kernel(V.ARRAY if self.shape else V.SCALAR, self.params, self._ref)
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return np.shape(self.status_code)
-
-    @property
-    def status(self):
-        """``"ok"``, ``"infeasible"`` or ``"singular"``: a str, or an array of str."""
-        s = STATUS_NAMES[self.status_code]
-        return str(s) if np.ndim(s) == 0 else s
-
-    @property
-    def ok(self):
-        """True where the linkage assembles inside the domain (status ok or singular)."""
-        return np.asarray(self.status_code) != STATUS_INFEASIBLE
 
     @cached_property
     def all_unknowns(self) -> Array:

@@ -49,6 +49,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _ops as V
+from ._status import STATUS_INFEASIBLE, STATUS_NAMES, STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .design import Design, POINT_NAMES, DAMPER_POINT_NAMES
 
 Array = NDArray[np.float64]
@@ -98,8 +99,6 @@ MIN_DESIGN_RATE = 1e-6
 #: element than million-element arrays.
 CHUNK = 16384
 
-STATUS_OK, STATUS_INFEASIBLE, STATUS_SINGULAR = 0, 1, 2
-STATUS_NAMES = np.array(["ok", "infeasible", "singular"])
 
 # why a point failed (infeasible) or is singular
 _NONE, _UPPER, _TIE, _EXTREMUM = 0, 1, 2, 3
@@ -528,7 +527,7 @@ POSE_POINTS = POINT_NAMES + DAMPER_POINT_NAMES
 
 
 @dataclass(frozen=True, eq=False)
-class CornerPose:
+class CornerPose(StatusMixin):
     """What :func:`solve` returns, for scalar inputs or arrays of one broadcast shape ``S``.
 
     Attributes
@@ -551,21 +550,6 @@ class CornerPose:
     status_code: object
     _k: dict = field(repr=False)
     _info: dict = field(repr=False)
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return np.shape(self.status_code)
-
-    @property
-    def status(self):
-        """``"ok"``, ``"infeasible"`` or ``"singular"``: a str, or an array of str."""
-        s = STATUS_NAMES[self.status_code]
-        return str(s) if np.ndim(s) == 0 else s
-
-    @property
-    def ok(self):
-        """True where the corner assembles (ok or singular)."""
-        return np.asarray(self.status_code) != STATUS_INFEASIBLE
 
     @property
     def lca_angle_rad(self):

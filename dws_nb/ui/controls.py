@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import math
 
 import ipywidgets as w
@@ -55,3 +56,17 @@ def grouped(sliders: dict[str, w.FloatSlider]) -> w.Accordion:
         sections.append(w.VBox(items))
     acc = w.Accordion(children=sections, titles=tuple(g.capitalize() for g in GROUPS), selected_index=0)
     return acc
+
+
+STATUS_STYLE = {
+    "ok": "background:#e6f4ea;color:#0b5d1e",
+    "singular": "background:#fff4e0;color:#7a4b00",
+    "infeasible": "background:#fde8e8;color:#8a1111",
+    "error": "background:#fde8e8;color:#8a1111",
+}
+
+
+def status_html(kind: str, text: str) -> str:
+    """The status line: the kind in capitals on its colour, then the sentence."""
+    return (f"<div style='{STATUS_STYLE[kind]};padding:6px 10px;border-radius:4px;font-size:14px'>"
+            f"<b>{html.escape(kind.upper())}</b> — {html.escape(text)}</div>")

@@ -7,7 +7,6 @@ readouts, status line and curves.  The UI holds no physics.
 
 from __future__ import annotations
 
-import html
 import math
 import time
 import traceback
@@ -17,25 +16,12 @@ import ipywidgets as w
 import numpy as np
 
 from .. import paper
-from .controls import grouped, paper_sliders, slider_value
+from .controls import grouped, paper_sliders, slider_value, status_html
 from .scene import PAPER, SuspensionScene
 
 #: beta values of the live curves (rad): the whole slider range.
 CURVE_BETA = np.linspace(-np.pi, np.pi, 181)
 CURVE_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#111111", "#ff7f0e"]
-STATUS_STYLE = {
-    "ok": "background:#e6f4ea;color:#0b5d1e",
-    "singular": "background:#fff4e0;color:#7a4b00",
-    "infeasible": "background:#fde8e8;color:#8a1111",
-    "error": "background:#fde8e8;color:#8a1111",
-}
-
-
-def _status_html(kind: str, text: str) -> str:
-    return (f"<div style='{STATUS_STYLE[kind]};padding:6px 10px;border-radius:4px;font-size:14px'>"
-            f"<b>{html.escape(kind.upper())}</b> — {html.escape(text)}</div>")
-
-
 def _readout_html(result: paper.PaperSolution, shown: dict, solve_ms: float) -> str:
     rows = "".join(
         f"<tr><td>{n}</td><td style='text-align:right'>{shown['unknowns'][n]:.6f}</td>"
@@ -171,7 +157,7 @@ class PaperExplorer:
             self._draw(self.result.chosen_index or 0)
             self._update_curves(params)
         except Exception:  # the UI boundary: keep the app alive and say what happened
-            self.status.value = _status_html("error", "internal error, the app keeps running: "
+            self.status.value = status_html("error", "internal error, the app keeps running: "
                                              + traceback.format_exc(limit=1).strip().splitlines()[-1])
 
     def _draw(self, k: int) -> None:
@@ -189,7 +175,7 @@ class PaperExplorer:
             self.scene.show(d.points, d.broken)
             text = r.message + (" The open joint is drawn orange." if d.broken else
                                 " Drawn: an assembly outside the domain.")
-        self.status.value = _status_html(r.status, text)
+        self.status.value = status_html(r.status, text)
         self.readout.value = _readout_html(r, shown, self.solve_ms)
 
 

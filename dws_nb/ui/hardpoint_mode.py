@@ -21,6 +21,7 @@ from .. import design as D
 from .. import metrics as M
 from .. import solver
 from ..sweep import sweep
+from .controls import status_html
 from .scene import HARDPOINTS, SuspensionScene
 
 TRAVEL_RANGE_MM = (-80.0, 80.0)
@@ -30,19 +31,6 @@ CURVE_POINTS = 41
 CURVE_KEYS = ("camber_deg", "toe_deg", "caster_deg", "kpi_deg")
 CURVE_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"]
 RC_KEY, RC_COLOR = "roll_center_z_mm", "#444444"
-STATUS_STYLE = {
-    "ok": "background:#e6f4ea;color:#0b5d1e",
-    "singular": "background:#fff4e0;color:#7a4b00",
-    "infeasible": "background:#fde8e8;color:#8a1111",
-    "error": "background:#fde8e8;color:#8a1111",
-}
-
-
-def _status_html(kind: str, text: str) -> str:
-    return (f"<div style='{STATUS_STYLE[kind]};padding:6px 10px;border-radius:4px;font-size:14px'>"
-            f"<b>{html.escape(kind.upper())}</b> — {html.escape(text)}</div>")
-
-
 def _fmt(v: float) -> str:
     return "—" if not math.isfinite(v) else f"{v:.4g}" if abs(v) < 1e4 else f"{v:.0f}"
 
@@ -176,7 +164,7 @@ class HardpointExplorer:
             data = json.loads(bytes(f["content"]).decode("utf-8"))
             design = D.design_from_dict(data, source=name)
         except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError is a ValueError
-            self.status.value = _status_html("error", f"{name} was not loaded, the current design is kept: {exc}")
+            self.status.value = status_html("error", f"{name} was not loaded, the current design is kept: {exc}")
             return
         self._set_design(design, f"Loaded {name}.")
 
@@ -189,7 +177,7 @@ class HardpointExplorer:
             design = D.design_from_dict(data, source="edited design")
         except ValueError as exc:
             self._fill_coords()
-            self.status.value = _status_html("error", f"That move was not applied: {exc}")
+            self.status.value = status_html("error", f"That move was not applied: {exc}")
             return
         self._set_design(design)
 
@@ -203,11 +191,11 @@ class HardpointExplorer:
                 self.scene.show(pose.points, wheel=self._wheel(pose))
             text = pose.message + ("" if pose.ok else " The drawing keeps the last pose that assembled.")
             extra = met.note() if pose.ok else ""
-            self.status.value = _status_html(pose.status, " ".join(t for t in (note, text, extra) if t))
+            self.status.value = status_html(pose.status, " ".join(t for t in (note, text, extra) if t))
             self.readout.value = outputs_html(self.design, met)
             self._update_curves()
         except Exception:  # the UI boundary: keep the app alive and say what happened
-            self.status.value = _status_html("error", "internal error, the app keeps running: "
+            self.status.value = status_html("error", "internal error, the app keeps running: "
                                              + traceback.format_exc(limit=1).strip().splitlines()[-1])
 
     def _update_curves(self) -> None:
