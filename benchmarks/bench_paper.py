@@ -6,8 +6,9 @@
    through the public API: median over repeated calls;
 2. a vectorised solve of N beta values in one call: throughput;
 3. the same equations solved by a warm-started ``scipy.optimize.root`` (hybr) from the
-   previous beta's solution, with the fastest residual function we have (the solver's own
-   component-form forward kinematics), which finds one solution per call.
+   previous beta's solution, which finds one solution per call: once on the paper's
+   equations as written (its 4x4 matrices, ``paper.deqs``) and once on the fastest
+   residual we have (the solver's own component-form forward kinematics).
 """
 
 from __future__ import annotations
@@ -67,14 +68,20 @@ def main() -> None:
         dS = np.subtract(pts["UprightS"], pts["Rodout"])
         return np.concatenate([dU, dS])
 
-    x = np.array([dws_nb.solve_paper(beta=float(sweep[0])).unknowns[n] for n in paper.UNKNOWNS])
-    t0 = time.perf_counter()
-    worst = 0.0
-    for b in sweep:
-        sol = root(residual, x, args=(float(b),), method="hybr", options={"xtol": 1e-13})
-        x = sol.x
-        worst = max(worst, float(np.max(np.abs(residual(x, float(b))))))
-    t_root = (time.perf_counter() - t0) / len(sweep) * 1e6
+    def literal(x, b):  # the paper's equations as written: its matrices, paper.deqs
+        return paper.deqs(dict(p0, beta=b), dict(zip(paper.UNKNOWNS, x)))
+
+    def warm_root(fun) -> tuple[float, float]:
+        x = np.array([dws_nb.solve_paper(beta=float(sweep[0])).unknowns[n] for n in paper.UNKNOWNS])
+        t0 = time.perf_counter()
+        worst = 0.0
+        for b in sweep:
+            x = root(fun, x, args=(float(b),), method="hybr", options={"xtol": 1e-13}).x
+            worst = max(worst, float(np.max(np.abs(residual(x, float(b))))))
+        return (time.perf_counter() - t0) / len(sweep) * 1e6, worst
+
+    t_literal, worst_literal = warm_root(literal)
+    t_root, worst = warm_root(residual)
     t0 = time.perf_counter()
     prev = None
     for b in sweep:
@@ -82,10 +89,13 @@ def main() -> None:
         prev = rr.unknowns
         rr.solutions
     t_ours = (time.perf_counter() - t0) / len(sweep) * 1e6
-    print(f"warm-started scipy.optimize.root (hybr), one solution per call: {t_root:8.1f} us/solve "
-          f"(max residual {worst:.1e})")
-    print(f"dws_nb along the same sweep, every solution, by continuity:     {t_ours:8.1f} us/solve")
-    print(f"speed-up over warm-started scipy root: {t_root / t_ours:.1f}x")
+    print(f"warm-started scipy.optimize.root (hybr) on the paper's matrix equations (paper.deqs), one solution "
+          f"per call: {t_literal:8.1f} us/solve (max residual {worst_literal:.1e})")
+    print(f"warm-started scipy.optimize.root (hybr) on our fastest residual (component form), one solution "
+          f"per call:  {t_root:8.1f} us/solve (max residual {worst:.1e})")
+    print(f"dws_nb along the same sweep, every solution, by continuity: {t_ours:8.1f} us/solve")
+    print(f"speed-up over warm-started scipy root: {t_literal / t_ours:.1f}x on the paper's equations, "
+          f"{t_root / t_ours:.1f}x on the fastest residual")
 
 
 if __name__ == "__main__":

@@ -616,7 +616,9 @@ def _zyx_matrix(o, a, b, g) -> tuple:
 
 def _apply(R: tuple, v: V.Vec, t: V.Vec = (0.0, 0.0, 0.0)) -> V.Vec:
     """``R v + t`` for ``R`` given as rows of components."""
-    return tuple(r[0] * v[0] + r[1] * v[1] + r[2] * v[2] + ti for r, ti in zip(R, t))
+    (a, b, c), (d, e, f), (g, h, i) = R
+    return (a * v[0] + b * v[1] + c * v[2] + t[0], d * v[0] + e * v[1] + f * v[2] + t[1],
+            g * v[0] + h * v[1] + i * v[2] + t[2])
 
 
 def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
@@ -727,6 +729,7 @@ class PaperSolution(StatusMixin):
     _ref: tuple = field(repr=False)
     _given_kernel: dict | None = field(repr=False)
     _chosen: object = field(repr=False)
+    _chosen_points: dict | None = field(default=None, repr=False)
 
     @cached_property
     def _kernel(self) -> dict:
@@ -831,7 +834,8 @@ class PaperSolution(StatusMixin):
         kern = kern or self._kernel
         values = kern["cands"][k] if inside else (float(_principal(v)) for v in kern["cands"][k])
         unknowns = dict(zip(UNKNOWNS, values))
-        pts = _forward(V.SCALAR, self.params, unknowns)
+        # the chosen solution's points were computed by the solve already
+        pts = self._chosen_points if inside and k == self._chosen else _forward(V.SCALAR, self.params, unknowns)
         toggle = kern["loop_U"].margin <= TOGGLE_TOL or kern["loops_S"][k // 8].margin <= TOGGLE_TOL
         return Assembly(unknowns, _points_array(pts, V.SCALAR), _residual(V.SCALAR, pts), inside, bool(toggle),
                         bool(kern["gimbals"][k // 4]))
@@ -960,16 +964,17 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
         ref = _reference(previous, V.SCALAR)
         kernel = _kernel(V.SCALAR, p, ref, prune=True)
         out = _choose(V.SCALAR, p, kernel)
-        points = _points_array(out.pop("points"), V.SCALAR)
+        chosen_points = out.pop("points")
+        points = _points_array(chosen_points, V.SCALAR)
     else:
         shape = p["beta"].shape
         ref = tuple(np.broadcast_to(r, shape) for r in _reference(previous, V.ARRAY))
-        kernel = None  # recomputed on request: a million elements' candidates are large
+        kernel = chosen_points = None  # recomputed on request: a million elements' candidates are large
         out, points = _solve_chunks(p, ref, shape)
     return PaperSolution(
         params=p, status_code=out["status"], unknowns=out["unknowns"], points=points,
         residual=out["residual"], n_solutions=out["n_solutions"], angles_unique=out["angles_unique"],
-        rule=rule, _ref=ref, _given_kernel=kernel, _chosen=out["chosen"],
+        rule=rule, _ref=ref, _given_kernel=kernel, _chosen=out["chosen"], _chosen_points=chosen_points,
     )
 
 
