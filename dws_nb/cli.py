@@ -21,8 +21,10 @@ import numpy as np
 
 from . import __version__
 from . import paper
+from .metrics import steering_axis_from_paper
 from . import design as hp_design
 from . import metrics as hp_metrics
+from .sweep import json_number as _num
 from .sweep import sweep as sweep_design
 
 NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
@@ -47,7 +49,10 @@ def parse_range(text: str, name: str) -> np.ndarray:
         raise UsageError(f"{name} values must be finite, got {text!r}")
     if step == 0.0 or (stop - start) * step < 0.0:
         raise UsageError(f"{name} STEP must be non-zero and go from START towards STOP, got {text!r}")
-    count = math.floor((stop - start) / step + 1e-9) + 1
+    steps = (stop - start) / step
+    if not math.isfinite(steps) or steps + 1 > MAX_SWEEP_ROWS:
+        raise UsageError(f"{name} gives more than {MAX_SWEEP_ROWS} values ({text!r}); at most that many are allowed")
+    count = math.floor(steps + 1e-9) + 1
     if count > MAX_SWEEP_ROWS:
         raise UsageError(f"{name} gives {count} values; at most {MAX_SWEEP_ROWS} are allowed")
     return np.round(start + step * np.arange(count), 12)  # 0.1 steps print as 0.1, not 0.30000000000000004
@@ -74,10 +79,6 @@ def parse_sets(items: Sequence[str]) -> dict[str, float]:
     return out
 
 
-def _num(x) -> float | None:
-    """A float for JSON, ``None`` (null) where undefined."""
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _point(v) -> list:
@@ -101,6 +102,7 @@ def solve_json(result: paper.PaperSolution, all_solutions: bool, outside: bool) 
         "points": {n: _point(v) for n, v in result.points.items()},
         "residual": _num(result.residual),
         "angles_unique": bool(result.angles_unique),
+        "steering_axis": {k: _num(v) for k, v in steering_axis_from_paper(result).items()},
         "params": {n: float(v) for n, v in result.params.items()},
     }
     if all_solutions:
@@ -113,7 +115,10 @@ def solve_json(result: paper.PaperSolution, all_solutions: bool, outside: bool) 
 
 def solve_table(result: paper.PaperSolution, all_solutions: bool, outside: bool) -> str:
     lines = [f"status: {result.status}", f"message: {result.message}",
-             f"residual: {result.residual:.3g} units", "", f"{'unknown':<10} {'rad':>12} {'deg':>10}"]
+             f"residual: {result.residual:.3g} units"]
+    axis = steering_axis_from_paper(result)
+    lines.append("steering axis (ISO 8855, CONVENTIONS): " + ", ".join(f"{k} = {float(v) + 0.0:.4f}" for k, v in axis.items()))
+    lines += ["", f"{'unknown':<10} {'rad':>12} {'deg':>10}"]
     for n, v in result.unknowns.items():
         lines.append(f"{n:<10} {v:>12.6f} {math.degrees(v):>10.4f}")
     lines += ["", f"{'point':<10} {'x':>10} {'y':>10} {'z':>10}"]

@@ -46,6 +46,7 @@ __all__ = [
     "PRESET_RANGES",
     "PAPER_UNIT_MM",
     "load_design",
+    "design_from_json",
     "save_design",
     "design_from_dict",
     "design_to_dict",
@@ -240,7 +241,10 @@ def _number(value: Any, key: str, errors: list[str]) -> float | None:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         errors.append(f"{key}: must be a number, got {value!r}")
         return None
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer too large for a float
+        v = math.inf
     if not math.isfinite(v):
         errors.append(f"{key}: must be finite, got {value!r}")
         return None
@@ -402,7 +406,7 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     if errors:
         raise ValueError(f"{source}: " + "; ".join(errors))
     try:
-        return Design(
+        design = Design(
             name=data.get("name", ""),
             corner=data["corner"],
             **{k: points[k] for k in POINT_NAMES},
@@ -411,8 +415,25 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
             loaded_radius=tire["loaded_radius"],
             vehicle=Vehicle(**{k: vehicle[k] for k in _VEHICLE_KEYS if k in vehicle}),
         )
+        # A design is accepted only if the solver can work with it (it checks the arms
+        # can move the wheel at all), so a loaded design never fails every later solve.
+        from . import solver  # noqa: PLC0415  (solver imports this module)
+
+        solver.model(design)
     except ValueError as exc:
         raise ValueError(f"{source}: {str(exc).removeprefix('invalid design: ')}") from None
+    return design
+
+
+def design_from_json(text: str, source: str = "design") -> Design:
+    """Parse and validate a design file's text (duplicate keys and NaN literals rejected)."""
+    try:
+        data = json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+    return design_from_dict(data, source=source)
 
 
 def design_to_dict(design: Design) -> dict:
@@ -464,13 +485,7 @@ def load_design(path: str | os.PathLike) -> Design:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise ValueError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    try:
-        data = json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
-    except ValueError as exc:
-        raise ValueError(f"{p}: {exc}") from None
-    return design_from_dict(data, source=str(p))
+    return design_from_json(text, source=str(p))
 
 
 #: Permissions of a newly saved design file (mkstemp's own are owner-only).

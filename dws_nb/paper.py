@@ -381,6 +381,8 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
     scalars: dict[str, float] = {}
     arrays: dict[str, Array] = {}
     for name, value in merged.items():
+        if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool):
+            raise ValueError(f"parameter {name!r} must be a number, got a boolean {value!r}")
         if type(value) is float or type(value) is int:  # the common case, kept fast
             if not math.isfinite(value):
                 raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
@@ -968,7 +970,13 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
         points = _points_array(chosen_points, V.SCALAR)
     else:
         shape = p["beta"].shape
-        ref = tuple(np.broadcast_to(r, shape) for r in _reference(previous, V.ARRAY))
+        given = _reference(previous, V.ARRAY)
+        try:
+            ref = tuple(np.broadcast_to(r, shape) for r in given)
+        except ValueError:
+            raise ValueError(f"previous must broadcast to the parameters' shape {shape} (with a last axis of 6), "
+                             f"got shape {np.shape(previous) if not isinstance(previous, Mapping) else 'a mapping'}"
+                             ) from None
         kernel = chosen_points = None  # recomputed on request: a million elements' candidates are large
         out, points = _solve_chunks(p, ref, shape)
     return PaperSolution(

@@ -91,7 +91,7 @@ class SweepTable(Mapping):
             row = {}
             for k, c in zip(keys, cols):
                 v = c[i]
-                row[k] = v if isinstance(v, str) else _num(v)
+                row[k] = v if isinstance(v, str) else json_number(v)
             out.append(row)
         return out
 
@@ -116,9 +116,10 @@ class SweepTable(Mapping):
         return buf.getvalue()
 
 
-def _num(x) -> float | None:
+def json_number(x) -> float | None:
+    """A float for JSON: ``None`` (null) where undefined, and no ``-0.0``."""
     x = float(x)
-    return x if math.isfinite(x) else None
+    return x + 0.0 if math.isfinite(x) else None
 
 
 def _axis(a: np.ndarray, name: str) -> np.ndarray:

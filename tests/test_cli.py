@@ -87,3 +87,16 @@ def test_bad_values_exit_nonzero_with_one_line_naming_them(capsys, argv, words):
 def test_parse_range_includes_stop():
     assert np.allclose(cli.parse_range("0:1:0.25", "x"), [0, 0.25, 0.5, 0.75, 1.0])
     assert np.allclose(cli.parse_range("1:0:-0.5", "x"), [1.0, 0.5, 0.0])
+
+
+def test_absurd_ranges_are_refused_in_one_line(capsys):
+    code, out, err = run(capsys, "sweep", "--paper", "--beta", "0:1e308:1e-308")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "--beta gives more than" in err
+
+
+def test_paper_solve_reports_the_steering_axis(capsys):
+    from dws_nb.metrics import steering_axis_from_paper
+    code, out, _ = run(capsys, "solve", "--format", "json")
+    axis = json.loads(out)["steering_axis"]
+    ref = steering_axis_from_paper(dws_nb.solve_paper())
+    assert axis["kpi_deg"] == pytest.approx(float(ref["kpi_deg"])) and set(axis) == {"caster_deg", "kpi_deg"}

@@ -253,3 +253,22 @@ def test_non_utf8_file(tmp_path):
     p.write_bytes(b'{"name": "\xe9"}')
     with pytest.raises(ValueError, match="not UTF-8 text"):
         dws_nb.load_design(p)
+
+
+def test_a_design_the_solver_cannot_move_is_rejected_at_load():
+    """Validation runs the solver's own check, so a loaded design never fails every solve."""
+    data = D.design_to_dict(D.load_preset("fs_front"))
+    data["hardpoints"]["uca_front"] = [110.0, 255.0, 100287.0]  # a hinge axis that pins the arm
+    with pytest.raises(ValueError, match="edited: the linkage moves less than"):
+        D.design_from_dict(data, source="edited")
+
+
+def test_an_integer_too_large_for_a_float_is_a_clear_error(tmp_path):
+    data = D.design_to_dict(D.load_preset("fs_front"))
+    text = D.design_json(D.load_preset("fs_front")).replace('"loaded_radius": 255.0', '"loaded_radius": 1' + "0" * 400)
+    assert text != D.design_json(D.load_preset("fs_front"))
+    f = tmp_path / "big.json"
+    f.write_text(text)
+    with pytest.raises(ValueError, match="tire.loaded_radius: must be finite"):
+        D.load_design(f)
+    assert data  # the preset itself is untouched

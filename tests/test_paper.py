@@ -258,3 +258,15 @@ def test_inputs_are_not_mutated():
     params = {"xRodout": 1.8}
     dws_nb.solve_paper(params, beta=beta)
     assert np.array_equal(beta, keep) and params == {"xRodout": 1.8}
+
+
+def test_booleans_are_not_numbers():
+    with pytest.raises(ValueError, match="parameter 'beta' must be a number, got a boolean"):
+        dws_nb.solve_paper(beta=True)
+    with pytest.raises(ValueError, match="'xRodout' must be a number, got a boolean"):
+        dws_nb.solve_paper(xRodout=np.array([True, False]))
+
+
+def test_a_previous_of_the_wrong_shape_is_named():
+    with pytest.raises(ValueError, match=r"previous must broadcast to the parameters' shape \(2,\)"):
+        dws_nb.solve_paper(beta=np.array([-0.4, -0.3]), previous=np.zeros((3, 6)))

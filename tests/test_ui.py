@@ -208,3 +208,26 @@ def test_downloads_hold_the_sweep_csv_and_the_design_json(hp):
     assert csv_text.splitlines()[0].startswith("travel_mm,rack_mm,status,camber_deg")
     design = D.design_from_dict(json.loads(base64.b64decode(kinds["application/json"])))
     assert np.allclose(design.uca_outer, hp.design.uca_outer)
+
+
+def test_an_upload_with_a_repeated_key_is_rejected_like_a_file(hp):
+    before = hp.design
+    text = D.design_json(before).replace('"name": ', '"name": "a", "name": ', 1)
+    hp.upload.value = _upload("twice.json", text.encode())
+    assert hp.design is before and "twice.json was not loaded" in hp.status.value
+    with pytest.raises(ValueError):
+        D.design_from_json(text, "twice.json")
+
+
+def test_reload_preset_throws_away_edits(hp):
+    hp.point.value = "tie_inner"
+    hp.coords[2].value = hp.coords[2].value + 3.0
+    assert not np.allclose(hp.design.tie_inner, D.load_preset(hp.preset.value).tie_inner)
+    hp.reload.click()
+    assert np.allclose(hp.design.tie_inner, D.load_preset(hp.preset.value).tie_inner)
+
+
+def test_paper_readout_shows_the_steering_axis(app):
+    from dws_nb.metrics import steering_axis_from_paper
+    kpi = float(steering_axis_from_paper(dws_nb.solve_paper())["kpi_deg"])
+    assert f"kpi_deg {kpi:.3f}" in app.readout.value

@@ -16,6 +16,7 @@ import ipywidgets as w
 import numpy as np
 
 from .. import paper
+from ..metrics import steering_axis_from_paper
 from .controls import grouped, paper_sliders, slider_value, status_html
 from .scene import PAPER, SuspensionScene
 
@@ -31,6 +32,8 @@ def _readout_html(result: paper.PaperSolution, shown: dict, solve_ms: float) -> 
     pts = "".join(
         f"<tr><td>{n}</td>" + "".join(f"<td style='text-align:right'>{c:.4f}</td>" for c in shown["points"][n])
         + "</tr>" for n in paper.POINTS)
+    axis = steering_axis_from_paper(result) if result.n_solutions else {}
+    axis_txt = ", ".join(f"{k} {float(v):.3f}" for k, v in axis.items()) or "—"
     res = shown["residual"]
     res_txt = f"{res:.2e} units" if math.isfinite(res) else "— (no solution)"
     return (
@@ -38,6 +41,8 @@ def _readout_html(result: paper.PaperSolution, shown: dict, solve_ms: float) -> 
         f"<div class='dws-count'>solutions in the domain: <b>{int(result.n_solutions)}</b></div>"
         f"<div>residual of the six equations: <b class='dws-residual'>{res_txt}</b></div>"
         f"<div>solve time: <b class='dws-time'>{solve_ms:.2f} ms</b></div>"
+        f"<div title='caster: side-view angle of LCAout->UCAout to the vertical, + = top rearward; KPI: front-view, "
+        f"+ = top inboard (ISO 8855 after the axis map of CONVENTIONS.md)'>steering axis: {axis_txt}</div>"
         "<table class='dws-unknowns'><tr><th>unknown</th><th>rad</th><th>deg</th></tr>" + rows + "</table>"
         "<table class='dws-points'><tr><th>point</th><th>x</th><th>y</th><th>z</th></tr>" + pts + "</table>"
         "</div>")

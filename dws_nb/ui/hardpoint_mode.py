@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
 import traceback
 
@@ -60,6 +59,8 @@ class HardpointExplorer:
     def __init__(self, preset: str = "fs_front", width: int = 640, height: int = 460):
         self.design = D.load_preset(preset)
         self.preset = w.Dropdown(options=list(D.PRESETS), value=preset, description="Preset")
+        self.reload = w.Button(description="Reload preset", icon="undo",
+                               tooltip="Throw away edits and uploads: the selected preset as shipped")
         self.upload = w.FileUpload(accept=".json", multiple=False, description="Upload design")
         self.upload.add_class("dws-upload")
         self.travel = w.FloatSlider(value=0.0, min=TRAVEL_RANGE_MM[0], max=TRAVEL_RANGE_MM[1], step=0.5,
@@ -95,7 +96,8 @@ class HardpointExplorer:
 
         self.travel.observe(lambda _: self.update(), names="value")
         self.rack.observe(lambda _: self.update(), names="value")
-        self.preset.observe(self._on_preset, names="value")
+        self.preset.observe(lambda ch: self._load_preset(ch["new"]), names="value")
+        self.reload.on_click(lambda _: self._load_preset(self.preset.value))
         self.upload.observe(self._on_upload, names="value")
         self.point.observe(lambda _: self._fill_coords(), names="value")
         for box in self.coords:
@@ -103,7 +105,7 @@ class HardpointExplorer:
         self.view_buttons.observe(lambda ch: self.scene.view(ch["new"]), names="value")
         self.update()
 
-        left = w.VBox([self.preset, self.upload, self.travel, self.rack,
+        left = w.VBox([self.preset, w.HBox([self.reload, self.upload]), self.travel, self.rack,
                        w.HTML("<b>Move a hardpoint (mm)</b>"), self.point, *self.coords, self.downloads],
                       layout=w.Layout(width="360px"))
         right = w.VBox([self.status, self.view_buttons, self.scene.renderer, w.HBox([self.fig_travel, self.fig_rack])])
@@ -151,8 +153,8 @@ class HardpointExplorer:
         self.update(note)
 
     # ---- events ---------------------------------------------------------------------
-    def _on_preset(self, change) -> None:
-        self._set_design(D.load_preset(change["new"]), f"Loaded preset {change['new']}.")
+    def _load_preset(self, name: str) -> None:
+        self._set_design(D.load_preset(name), f"Loaded preset {name}.")
 
     def _on_upload(self, change) -> None:
         files = change["new"]
@@ -161,9 +163,8 @@ class HardpointExplorer:
         f = files[0]
         name = f.get("name", "upload")
         try:
-            data = json.loads(bytes(f["content"]).decode("utf-8"))
-            design = D.design_from_dict(data, source=name)
-        except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError is a ValueError
+            design = D.design_from_json(bytes(f["content"]).decode("utf-8"), source=name)
+        except (ValueError, UnicodeDecodeError) as exc:  # UnicodeDecodeError is a ValueError too
             self.status.value = status_html("error", f"{name} was not loaded, the current design is kept: {exc}")
             return
         self._set_design(design, f"Loaded {name}.")
