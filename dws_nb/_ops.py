@@ -78,6 +78,11 @@ class _Scalar:
     def choose(index, options: Sequence):
         return options[index]
 
+    @staticmethod
+    def pick(index, candidates: Sequence[tuple]) -> tuple:
+        """The tuple ``candidates[index]``."""
+        return candidates[index]
+
 
 class _Array:
     """``ops`` on numpy arrays (all of one broadcast shape)."""
@@ -139,6 +144,12 @@ class _Array:
     @staticmethod
     def choose(index, options: Sequence):
         return np.choose(index, np.broadcast_arrays(*options))
+
+    @staticmethod
+    def pick(index, candidates: Sequence[tuple]) -> tuple:
+        """Per element, the tuple ``candidates[index]``, component by component."""
+        return tuple(np.choose(index, np.broadcast_arrays(*(c[j] for c in candidates)))
+                     for j in range(len(candidates[0])))
 
 
 SCALAR = _Scalar()

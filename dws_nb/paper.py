@@ -28,6 +28,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from functools import cached_property
 from typing import Mapping
 
@@ -986,9 +988,11 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     )
 
 
+#: Threads that solve blocks in parallel in array mode (one per core).
+WORKERS = os.cpu_count() or 1
 #: Elements solved per block in array mode: blocks that stay in cache run ~10x faster
-#: than whole million-element arrays.
-CHUNK = 65536
+#: than whole million-element arrays (32768 measured best here, with two threads).
+CHUNK = 32768
 
 
 def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
@@ -999,7 +1003,8 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
            "chosen": np.empty(size, np.int64), "residual": np.empty(size),
            "angles_unique": np.empty(size, bool), "unknowns": {n: np.empty(size) for n in UNKNOWNS}}
     points = {n: np.empty((3, size)) for n in POINTS}
-    for lo in range(0, size, CHUNK):
+
+    def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
         sl = slice(lo, min(lo + CHUNK, size))
         pc = {n: a[sl] for n, a in flat.items()}
         block = _choose(V.ARRAY, pc, _kernel(V.ARRAY, pc, tuple(r[sl] for r in flat_ref)))
@@ -1010,6 +1015,14 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
         for n, v in block["points"].items():
             for j in range(3):
                 points[n][j, sl] = v[j]
+
+    starts = range(0, size, CHUNK)
+    if len(starts) > 1 and WORKERS > 1:  # numpy's ufuncs release the GIL: blocks run on every core
+        with ThreadPoolExecutor(max_workers=WORKERS) as pool:
+            list(pool.map(solve_block, starts))
+    else:
+        for lo in starts:
+            solve_block(lo)
     for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
         out[key] = out[key].reshape(shape)
     out["unknowns"] = {n: v.reshape(shape) for n, v in out["unknowns"].items()}
@@ -1022,8 +1035,7 @@ def _choose(o, p: Mapping, k: dict) -> dict:
     chosen = o.argmin_valid(k["costs"], valid)
     n_sol = o.count(valid)
     found = n_sol > 0
-    unknowns = {name: o.where(found, o.choose(chosen, [c[j] for c in k["cands"]]), math.nan)
-                for j, name in enumerate(UNKNOWNS)}
+    unknowns = {name: o.where(found, v, math.nan) for name, v in zip(UNKNOWNS, o.pick(chosen, k["cands"]))}
     loop_U = k["loop_U"]
     margin_S = o.choose(chosen // 8, [l.margin for l in k["loops_S"]])
     gimbal = o.choose(chosen // 4, k["gimbals"])
