@@ -61,25 +61,36 @@ def wait_for_port(port: int, timeout: float = 60.0, proc: subprocess.Popen | Non
 
 
 @contextlib.contextmanager
-def voila_server(notebook: Path = NOTEBOOK, log_path: Path | None = None):
-    """Yield ``(url, log_path)`` of a Voila server on the notebook; stopped (by process group) after."""
+def server_process(command, cwd: Path, log_path: Path, env: dict | None = None, timeout: float = 60.0):
+    """Run ``command(port)`` on a free loopback port in its own process group; yield the port.
+
+    Waits for the port (not a sleep); stops the whole group (SIGTERM, then SIGKILL) after.
+    """
     port = free_port()
-    log_path = log_path or Path(tempfile.mkstemp(prefix="voila-", suffix=".log")[1])
     with open(log_path, "w") as log:
-        proc = subprocess.Popen(  # the app as users start it: dws-nb serve
-            [sys.executable, "-m", "dws_nb.cli", "serve", f"--port={port}", f"--notebook={notebook}"],
-            cwd=notebook.parent, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        proc = subprocess.Popen(command(port), cwd=cwd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
         try:
-            wait_for_port(port, proc=proc)
-            yield f"http://127.0.0.1:{port}/", log_path
+            wait_for_port(port, timeout=timeout, proc=proc)
+            yield port
         finally:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(proc.pid, signal.SIGTERM)
             try:
-                proc.wait(timeout=15)
+                proc.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+
+
+@contextlib.contextmanager
+def voila_server(notebook: Path = NOTEBOOK, log_path: Path | None = None):
+    """Yield ``(url, log_path)`` of the app as users start it, ``dws-nb serve``, on the notebook."""
+    log_path = log_path or Path(tempfile.mkstemp(prefix="voila-", suffix=".log")[1])
+    command = lambda port: [sys.executable, "-m", "dws_nb.cli", "serve", f"--port={port}",  # noqa: E731
+                            f"--notebook={notebook}"]
+    with server_process(command, notebook.parent, log_path) as port:
+        yield f"http://127.0.0.1:{port}/", log_path
 
 
 @contextlib.contextmanager

@@ -1,11 +1,8 @@
 """The app for real: Voila serving the notebook, headless Chromium driving it (and JupyterLab)."""
 
 import contextlib
-import os
 import re
 import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -13,8 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from app_harness import (ROOT, browser_page, free_port, open_app, scene_colour_counts, set_slider, voila_server,
-                         wait_for_port)
+from app_harness import ROOT, browser_page, open_app, scene_colour_counts, server_process, set_slider, voila_server
 
 pytestmark = pytest.mark.browser
 ARTIFACTS = ROOT / "artifacts"
@@ -132,21 +128,14 @@ def _jupyterlab():
     work = Path(tempfile.mkdtemp(prefix="dws-lab-"))
     (work / "notebooks").mkdir()
     shutil.copy(ROOT / "notebooks" / "DWS_Explorer.ipynb", work / "notebooks")
-    port = free_port()
-    log = open(ARTIFACTS / "jupyterlab.log", "w")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", f"--ServerApp.port={port}",
-         "--ServerApp.ip=127.0.0.1", "--IdentityProvider.token=", "--ServerApp.password=",
-         "--LabApp.news_url=", "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"],
-        cwd=work, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    command = lambda port: [  # noqa: E731
+        sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", f"--ServerApp.port={port}",
+        "--ServerApp.ip=127.0.0.1", "--IdentityProvider.token=", "--ServerApp.password=",
+        "--LabApp.news_url=", "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"]
     try:
-        wait_for_port(port, proc=proc)
-        yield f"http://127.0.0.1:{port}/lab/tree/notebooks/DWS_Explorer.ipynb"
+        with server_process(command, work, ARTIFACTS / "jupyterlab.log") as port:
+            yield f"http://127.0.0.1:{port}/lab/tree/notebooks/DWS_Explorer.ipynb"
     finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=20)
-        log.close()
         shutil.rmtree(work, ignore_errors=True)
 
 

@@ -11,7 +11,6 @@ that venv every notebook executes headless and the server answers the two Binder
 import contextlib
 import json
 import os
-import signal
 import subprocess
 import sys
 import urllib.request
@@ -19,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from app_harness import free_port, wait_for_port
+from app_harness import server_process
 
 ROOT = Path(__file__).resolve().parent.parent
 BINDER = ROOT / "binder"
@@ -100,25 +99,13 @@ def test_every_notebook_executes_in_the_binder_venv(binder_venv):
 @contextlib.contextmanager
 def _jupyter_server(python: Path, env: dict, log_path: Path):
     """JupyterLab from the venv on a free loopback port, as Binder starts it (no token)."""
-    port = free_port()
-    with open(log_path, "w") as log:
-        proc = subprocess.Popen(
-            [str(python), "-m", "jupyter", "lab", "--no-browser", f"--port={port}", "--ServerApp.ip=127.0.0.1",
-             "--ServerApp.token=", "--ServerApp.password=", "--ServerApp.allow_root=True",
-             f"--ServerApp.root_dir={ROOT}"],  # no Voila extension_denylist: as an extension, voila 0.5.13
-            # raises on it unless an allowlist is set too (500 on every page)
-            cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        try:
-            wait_for_port(port, timeout=90, proc=proc)
-            yield f"http://127.0.0.1:{port}"
-        finally:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGTERM)
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+    command = lambda port: [  # noqa: E731
+        str(python), "-m", "jupyter", "lab", "--no-browser", f"--port={port}", "--ServerApp.ip=127.0.0.1",
+        "--ServerApp.token=", "--ServerApp.password=", "--ServerApp.allow_root=True",
+        f"--ServerApp.root_dir={ROOT}"]  # no Voila extension_denylist: as an extension, voila 0.5.13
+    # raises on it unless an allowlist is set too (500 on every page)
+    with server_process(command, ROOT, log_path, env=env, timeout=90) as port:
+        yield f"http://127.0.0.1:{port}"
 
 
 def _get(url: str) -> tuple[int, str]:
