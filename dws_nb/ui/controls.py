@@ -38,7 +38,7 @@ def parameter_slider(p: paper.Parameter) -> w.FloatSlider:
         description=p.symbol, description_allow_html=False, readout_format=".3f",
         continuous_update=True, tooltip=f"{p.name}: {p.help} Table 2: {p.baseline:g} {p.unit}, "
                                         f"range [{p.low:.3g}, {p.high:.3g}].",
-        style={"description_width": "72px"}, layout=w.Layout(width="330px"))
+        style={"description_width": "72px"}, layout=w.Layout(width="310px"))
     s.add_class(f"dws-slider-{p.name}")
     return s
 

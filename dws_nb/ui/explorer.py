@@ -33,7 +33,7 @@ def _readout_html(result: paper.PaperSolution, shown: dict, solve_ms: float) -> 
         f"<tr><td>{n}</td>" + "".join(f"<td style='text-align:right'>{c:.4f}</td>" for c in shown["points"][n])
         + "</tr>" for n in paper.POINTS)
     axis = steering_axis_from_paper(result) if result.n_solutions else {}
-    axis_txt = ", ".join(f"{k} {float(v):.3f}" for k, v in axis.items()) or "—"
+    axis_txt = ", ".join(f"{k} {float(v) + 0.0:.3f}" for k, v in axis.items()) or "—"
     res = shown["residual"]
     res_txt = f"{res:.2e} units" if math.isfinite(res) else "— (no solution)"
     return (
