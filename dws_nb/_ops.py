@@ -195,10 +195,3 @@ def unit(o, a: Vec) -> Vec:
     n = norm(o, a)
     inv = o.div(1.0, n, 0.0)
     return (a[0] * inv, a[1] * inv, a[2] * inv)
-
-
-def to_array(v: Vec) -> np.ndarray:
-    """A component tuple as an array ``(..., 3)``."""
-    if all(type(c) is float for c in v):
-        return np.array(v)
-    return np.stack(np.broadcast_arrays(*(np.asarray(c, dtype=np.float64) for c in v)), axis=-1)

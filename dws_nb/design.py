@@ -353,6 +353,13 @@ def _geometry_errors(d: Design) -> list[str]:
 # --------------------------------------------------------------------------------------
 
 
+def _unknown_keys(section: str, given, allowed, errors: list[str], what: str = "unknown key") -> None:
+    """Record every key of ``given`` not in ``allowed`` as ``section.key: what (allowed: ...)``."""
+    for key in given:
+        if key not in allowed:
+            errors.append(f"{section}.{key}: {what} (allowed: {', '.join(allowed)})")
+
+
 def design_from_dict(data: Any, source: str = "design") -> Design:
     """Validate a parsed JSON object (the format of CONVENTIONS.md) into a :class:`Design`.
 
@@ -378,9 +385,7 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     if not isinstance(points, Mapping):
         errors.append(f"hardpoints: must be an object of name -> [x, y, z], got {_short(points)}")
         points = {}
-    for key in points:
-        if key not in POINT_NAMES + DAMPER_POINT_NAMES:
-            errors.append(f"hardpoints.{key}: unknown point (allowed: {', '.join(POINT_NAMES + DAMPER_POINT_NAMES)})")
+    _unknown_keys("hardpoints", points, POINT_NAMES + DAMPER_POINT_NAMES, errors, "unknown point")
     if "hardpoints" in data:
         for key in POINT_NAMES:
             if key not in points:
@@ -389,18 +394,14 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     if not isinstance(tire, Mapping):
         errors.append(f"tire: must be an object like {{\"loaded_radius\": 279.4}}, got {_short(tire)}")
         tire = {}
-    for key in tire:
-        if key not in _TIRE_KEYS:
-            errors.append(f"tire.{key}: unknown key (allowed: {', '.join(_TIRE_KEYS)})")
+    _unknown_keys("tire", tire, _TIRE_KEYS, errors)
     if "tire" in data and "loaded_radius" not in tire:
         errors.append("tire.loaded_radius: missing")
     vehicle = data.get("vehicle", {})
     if not isinstance(vehicle, Mapping):
         errors.append(f"vehicle: must be an object, got {_short(vehicle)}")
         vehicle = {}
-    for key in vehicle:
-        if key not in _VEHICLE_KEYS:
-            errors.append(f"vehicle.{key}: unknown key (allowed: {', '.join(_VEHICLE_KEYS)})")
+    _unknown_keys("vehicle", vehicle, _VEHICLE_KEYS, errors)
     if "name" in data and not isinstance(data["name"], str):
         errors.append(f"name: must be a string, got {_short(data['name'])}")
     if errors:

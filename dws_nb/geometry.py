@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "as_finite",
     "as_vectors",
     "rotX",
     "rotY",
@@ -36,6 +37,22 @@ def as_vectors(points: ArrayLike, name: str = "points") -> Array:
     if p.ndim == 0 or p.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (..., 3), got {p.shape}")
     return p
+
+
+def as_finite(value: ArrayLike, label: str) -> Array:
+    """``value`` as a float array of finite numbers, or ``ValueError`` naming ``label``.
+
+    Booleans are refused: ``True`` is not a length or an angle.
+    """
+    if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool):
+        raise ValueError(f"{label} must be a number, got a boolean {value!r}")
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{label} must be a number or an array of numbers, got {value!r}") from None
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{label} must be finite, got {value!r}")
+    return a
 
 
 def _axis_rotation(angle: ArrayLike, i: int, j: int, sign: float) -> Array:

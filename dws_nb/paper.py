@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _ops as V
 from ._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .geometry import (
+    as_finite,
     homogeneous,
     rot3D,
     rot3DZXY,
@@ -383,19 +384,12 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
     scalars: dict[str, float] = {}
     arrays: dict[str, Array] = {}
     for name, value in merged.items():
-        if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool):
-            raise ValueError(f"parameter {name!r} must be a number, got a boolean {value!r}")
         if type(value) is float or type(value) is int:  # the common case, kept fast
             if not math.isfinite(value):
                 raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
             scalars[name] = float(value)
             continue
-        try:
-            a = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"parameter {name!r} must be a number or an array of numbers, got {value!r}") from None
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
+        a = as_finite(value, f"parameter {name!r}")
         if a.ndim == 0:
             scalars[name] = float(a)
         else:
@@ -699,10 +693,16 @@ CHOICE_RULES = {
 }
 
 
-def _points_array(pts: Mapping[str, V.Vec], o=V.ARRAY) -> dict[str, Array]:
-    if not o.is_array:  # every component a Python float
-        return {n: np.array(v) for n, v in pts.items()}
-    return {n: V.to_array(v) for n, v in pts.items()}
+def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
+    """Points of one pose (Python-float components) as arrays ``(3,)``."""
+    return {n: np.array(v) for n, v in pts.items()}
+
+
+def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
+    """A kernel's candidates as arrays: unknowns ``S + (16, 6)`` and in-domain solutions ``S + (16,)``."""
+    stack = k["ops"].stack
+    cands = np.moveaxis(np.array([stack(c) for c in k["cands"]], dtype=np.float64), (0, 1), (-2, -1))
+    return cands, np.moveaxis(stack(k["closes"]) & stack(k["inside"]), 0, -1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -742,17 +742,19 @@ class PaperSolution(StatusMixin):
             return self._given_kernel
         return _kernel(V.ARRAY if self.shape else V.SCALAR, self.params, self._ref)
 
-    @cached_property
+    @property
     def all_unknowns(self) -> Array:
         """Every candidate ``S + (16, 6)`` (rad), shifted by 2 pi k towards the domain."""
-        stack = self._kernel["ops"].stack
-        return np.moveaxis(np.array([stack(c) for c in self._kernel["cands"]], dtype=np.float64), (0, 1), (-2, -1))
+        return self._candidate_arrays[0]
 
-    @cached_property
+    @property
     def valid(self) -> NDArray[np.bool_]:
         """``S + (16,)``: which candidates are solutions inside the domain."""
-        k = self._kernel
-        return np.moveaxis(k["ops"].stack(k["closes"]) & k["ops"].stack(k["inside"]), 0, -1)
+        return self._candidate_arrays[1]
+
+    @cached_property
+    def _candidate_arrays(self) -> tuple[Array, NDArray[np.bool_]]:
+        return _candidates(self._kernel)
 
     @cached_property
     def closes(self) -> NDArray[np.bool_]:
@@ -827,7 +829,7 @@ class PaperSolution(StatusMixin):
         d = self.diagnostics
         iu = 0 if d["gap_U"] > CLOSE_TOL else _upper_root(self.all_unknowns, d["gap_S"])[0]
         unknowns = {n: float(v) for n, v in zip(UNKNOWNS, _principal(self.all_unknowns[iu * 8]))}
-        pts = _points_array(_forward(V.SCALAR, self.params, unknowns), V.SCALAR)
+        pts = _points_array(_forward(V.SCALAR, self.params, unknowns))
         broken = tuple((a, b, float(np.linalg.norm(pts[a] - pts[b])))
                        for a, b in (("UCAout", "UprightU"), ("Rodout", "UprightS"))
                        if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
@@ -841,7 +843,7 @@ class PaperSolution(StatusMixin):
         # the chosen solution's points were computed by the solve already
         pts = self._chosen_points if inside and k == self._chosen else _forward(V.SCALAR, self.params, unknowns)
         toggle = kern["loop_U"].margin <= TOGGLE_TOL or kern["loops_S"][k // 8].margin <= TOGGLE_TOL
-        return Assembly(unknowns, _points_array(pts, V.SCALAR), _residual(V.SCALAR, pts), inside, bool(toggle),
+        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), inside, bool(toggle),
                         bool(kern["gimbals"][k // 4]))
 
 
@@ -969,7 +971,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
         kernel = _kernel(V.SCALAR, p, ref, prune=True)
         out = _choose(V.SCALAR, p, kernel)
         chosen_points = out.pop("points")
-        points = _points_array(chosen_points, V.SCALAR)
+        points = _points_array(chosen_points)
     else:
         shape = p["beta"].shape
         given = _reference(previous, V.ARRAY)
@@ -1083,15 +1085,14 @@ def track_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, 
         raise ValueError(f"beta must be a 1-D sequence of angles, got shape {values.shape}")
     merged = dict(params or {}, **overrides)
     merged.pop("beta", None)
-    r = solve_paper(merged, beta=values)
-    cands, valid = r.all_unknowns, r.valid
+    cands, valid = _candidates(_kernel(V.ARRAY, resolve_params(merged, beta=values), (0.0,) * 6))
     ref = np.asarray(_reference(previous, V.ARRAY), dtype=np.float64) if previous is not None else np.zeros(6)
     out = np.full((values.size, 6), np.nan)
     for k in range(values.size):
         if valid[k].any():
             options = cands[k][valid[k]]
             out[k] = ref = options[np.argmin(np.sum((options - ref) ** 2, axis=1))]
-    return out, np.asarray(r.n_solutions)
+    return out, np.count_nonzero(valid, axis=-1)
 
 
 def sweep_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,

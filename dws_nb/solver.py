@@ -49,6 +49,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _ops as V
+from .geometry import as_finite
 from ._status import STATUS_INFEASIBLE, STATUS_NAMES, STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .design import Design, POINT_NAMES, DAMPER_POINT_NAMES
 
@@ -677,21 +678,8 @@ def _message(r: CornerPose, i: tuple) -> str:
     return f"Infeasible at {where}: {_loop_phrase(m, fail)}; it misses by {gap:.3g} mm."
 
 
-def _finite(v, name: str) -> Array:
-    """``v`` as a float array, or ``ValueError`` naming ``name``."""
-    if isinstance(v, (bool, np.bool_)):
-        raise ValueError(f"{name} must be a number or an array of numbers, got {v!r}")
-    try:
-        a = np.asarray(v, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or an array of numbers, got {v!r}") from None
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return a
-
-
 def _inputs(travel_mm, rack_mm, names=("travel_mm", "rack_mm")):
-    vals = [_finite(v, name) for v, name in zip((travel_mm, rack_mm), names)]
+    vals = [as_finite(v, name) for v, name in zip((travel_mm, rack_mm), names)]
     try:
         shape = np.broadcast_shapes(vals[0].shape, vals[1].shape)
     except ValueError:

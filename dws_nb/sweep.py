@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import metrics as M
 from . import solver
+from .geometry import as_finite
 from .design import Design
 
 Array = NDArray[np.float64]
@@ -151,7 +152,7 @@ def sweep(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0, 
     """
     if not isinstance(design, Design):
         raise ValueError(f"design must be a dws_nb Design, got {type(design).__name__}")
-    t, r = solver._finite(travel_mm, "travel_mm"), solver._finite(rack_mm, "rack_mm")
+    t, r = as_finite(travel_mm, "travel_mm"), as_finite(rack_mm, "rack_mm")
     if grid:
         t, r = _axis(t, "travel_mm"), _axis(r, "rack_mm")
         n = t.size * r.size
