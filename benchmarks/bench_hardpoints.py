@@ -25,9 +25,9 @@ import time
 import numpy as np
 
 import dws_nb
-from dws_nb import design as D
-from dws_nb import metrics as M
-from dws_nb import solver as S
+from dws_nb.corner import design as D
+from dws_nb.corner import metrics as M
+from dws_nb.corner import solve as S
 
 HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE), str(HERE.parent / "tests")]

@@ -24,6 +24,7 @@ from scipy.optimize import root
 
 import dws_nb
 from dws_nb import _ops, paper
+from dws_nb.paper.kernel import _forward
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import median_s  # noqa: E402
@@ -63,7 +64,7 @@ def main() -> None:
 
     def residual(x, b):
         p = dict(p0, beta=b)
-        pts = paper._forward(_ops.SCALAR, p, dict(zip(paper.UNKNOWNS, x)))
+        pts = _forward(_ops.SCALAR, p, dict(zip(paper.UNKNOWNS, x)))
         dU = np.subtract(pts["UprightU"], pts["UCAout"])
         dS = np.subtract(pts["UprightS"], pts["Rodout"])
         return np.concatenate([dU, dS])

@@ -1,11 +1,18 @@
-"""dws_nb: 3D kinematics of double wishbone suspensions, after the seed paper and beyond."""
+"""dws_nb: 3D kinematics of double wishbone suspensions, after the seed paper and beyond.
+
+Subpackages, one per model: :mod:`dws_nb.paper` (the seed paper's model and its exact
+solver) and :mod:`dws_nb.corner` (a hardpoint corner in mm).  Shared numerics below
+them: :mod:`dws_nb.geometry`, ``_ops``, ``_status``.  On top: :mod:`dws_nb.cli` and the
+app in :mod:`dws_nb.ui` (the only package that imports the widget libraries).
+"""
 
 from ._version import __version__
 from .paper import solve_paper, sweep_paper, track_paper
-from .design import Design, Vehicle, design_from_paper, load_design, load_preset, mirror, save_design
-from .solver import solve as solve_corner
-from .metrics import design_metrics
-from .sweep import sweep  # note: dws_nb.sweep is this function; the module is dws_nb.sweep in sys.modules
+from .corner.design import Design, Vehicle, load_design, load_preset, mirror, save_design
+from .corner.from_paper import design_from_paper
+from .corner.solve import solve as solve_corner
+from .corner.metrics import design_metrics
+from .corner.sweep import sweep
 
 __all__ = ["solve_paper", "sweep_paper", "track_paper", "__version__",
            "Design", "Vehicle", "load_design", "save_design", "load_preset", "mirror", "design_from_paper",

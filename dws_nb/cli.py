@@ -21,11 +21,11 @@ import numpy as np
 
 from . import __version__
 from . import paper
-from .metrics import steering_axis_from_paper
-from . import design as hp_design
-from . import metrics as hp_metrics
-from .sweep import json_number as _num
-from .sweep import sweep as sweep_design
+from .corner import design as hp_design
+from .corner import metrics as hp_metrics
+from .corner.from_paper import steering_axis_from_paper
+from .corner.sweep import json_number as _num
+from .corner.sweep import sweep as sweep_design
 
 NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
 #: The most rows one sweep may have.

@@ -95,7 +95,7 @@ def test_absurd_ranges_are_refused_in_one_line(capsys):
 
 
 def test_paper_solve_reports_the_steering_axis(capsys):
-    from dws_nb.metrics import steering_axis_from_paper
+    from dws_nb.corner.from_paper import steering_axis_from_paper
     code, out, _ = run(capsys, "solve", "--format", "json")
     axis = json.loads(out)["steering_axis"]
     ref = steering_axis_from_paper(dws_nb.solve_paper())

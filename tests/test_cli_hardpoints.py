@@ -9,8 +9,8 @@ import pytest
 
 import dws_nb
 from dws_nb import cli
-from dws_nb import design as D
-from dws_nb import metrics as M
+from dws_nb.corner import design as D
+from dws_nb.corner import metrics as M
 
 
 def run(capsys, *argv):

@@ -120,9 +120,9 @@ import datetime  # noqa: E402
 import json  # noqa: E402
 import re  # noqa: E402
 
-from dws_nb import design as D  # noqa: E402
-from dws_nb import metrics as M  # noqa: E402
-from dws_nb import solver  # noqa: E402
+from dws_nb.corner import design as D  # noqa: E402
+from dws_nb.corner import metrics as M  # noqa: E402
+from dws_nb.corner import solve as solver  # noqa: E402
 from dws_nb.ui import Explorer  # noqa: E402
 from dws_nb.ui.scene import HARDPOINTS  # noqa: E402
 
@@ -161,7 +161,7 @@ def test_hardpoint_mode_shows_the_metrics_of_the_pose(hp):
 
 
 def test_curves_follow_the_design_and_the_marker_the_slider(hp):
-    from dws_nb.sweep import sweep
+    from dws_nb.corner.sweep import sweep
     table = sweep(hp.design, travel_mm=np.asarray(hp.lines_travel[0].x), rack_mm=0.0)
     angles, rc = hp.lines_travel
     assert np.asarray(angles.y)[0] == pytest.approx(table["camber_deg"], nan_ok=True)
@@ -228,6 +228,6 @@ def test_reload_preset_throws_away_edits(hp):
 
 
 def test_paper_readout_shows_the_steering_axis(app):
-    from dws_nb.metrics import steering_axis_from_paper
+    from dws_nb.corner.from_paper import steering_axis_from_paper
     kpi = float(steering_axis_from_paper(dws_nb.solve_paper())["kpi_deg"])
     assert f"kpi_deg {kpi:.3f}" in app.readout.value

@@ -16,7 +16,7 @@ import ipywidgets as w
 import numpy as np
 
 from .. import paper
-from ..metrics import steering_axis_from_paper
+from ..corner.from_paper import steering_axis_from_paper
 from .controls import grouped, paper_sliders, slider_value, status_html
 from .scene import PAPER, SuspensionScene
 

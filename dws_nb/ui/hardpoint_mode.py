@@ -1,7 +1,7 @@
 """Hardpoint mode: a design in mm, travel and rack sliders, the wheel, every output, curves.
 
-One controller again: (design, travel, rack) -> :func:`dws_nb.solver.solve` ->
-:func:`dws_nb.metrics.compute` -> scene, outputs table, status; curves over travel and
+One controller again: (design, travel, rack) -> :func:`dws_nb.corner.solve.solve` ->
+:func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; curves over travel and
 rack are recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes.
 """
 
@@ -16,10 +16,11 @@ import bqplot as bq
 import ipywidgets as w
 import numpy as np
 
-from .. import design as D
-from .. import metrics as M
-from .. import solver
-from ..sweep import sweep
+from ..corner import design as D
+from ..corner import metrics as M
+from ..corner.result import CornerPose
+from ..corner.solve import solve
+from ..corner.sweep import sweep
 from .controls import status_html
 from .scene import HARDPOINTS, SuspensionScene
 
@@ -85,7 +86,7 @@ class HardpointExplorer:
         self.downloads = w.HTML()
         self.view_buttons = w.ToggleButtons(options=list(HARDPOINTS.views), value="3D", description="View",
                                             style={"button_width": "60px"})
-        pose = solver.solve(self.design)
+        pose = solve(self.design)
         self.scene = SuspensionScene(pose.points, HARDPOINTS, width, height, wheel=self._wheel(pose),
                                      ground_z=float(pose.contact_patch[2]))
         self._build_curves()
@@ -113,7 +114,7 @@ class HardpointExplorer:
         self.widget.add_class("dws-mode-hardpoint")
 
     # ---- helpers --------------------------------------------------------------------
-    def _wheel(self, pose: solver.CornerPose):
+    def _wheel(self, pose: CornerPose):
         return (pose.points["wheel_center"], pose.spin_axis, self.design.loaded_radius)
 
     def _build_curves(self) -> None:
@@ -186,7 +187,7 @@ class HardpointExplorer:
     def update(self, note: str = "") -> None:
         """Solve the pose, refresh scene, outputs, status and curves; never raises."""
         try:
-            pose = solver.solve(self.design, float(self.travel.value), float(self.rack.value))
+            pose = solve(self.design, float(self.travel.value), float(self.rack.value))
             met = M.compute(pose)
             if pose.ok:
                 self.scene.show(pose.points, wheel=self._wheel(pose))

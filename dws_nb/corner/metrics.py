@@ -10,7 +10,7 @@ o = unit(a_x, a_y, 0) its outboard direction on the ground.
 
 Rates (camber gain, bump steer, motion ratio and everything built on velocities: the
 kinematic roll centre, the instant centres, anti-dive) are analytic, from the solver's
-velocity analysis per mm of travel at fixed rack (:mod:`dws_nb.solver`); nothing is
+velocity analysis per mm of travel at fixed rack (:mod:`dws_nb.corner.solve`); nothing is
 differenced between neighbouring sweep rows.  Where a quantity is undefined (parallel
 arms, an instant centre at infinity, a steering axis parallel to the ground, a toggle)
 it is NaN and :attr:`Metrics.reasons` says why; an instant centre or roll centre more
@@ -27,14 +27,17 @@ from typing import Iterator, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _ops as V
-from . import solver
-from .design import Design, hardpoints_from_paper
+from .. import _ops as V
+from .._status import STATUS_INFEASIBLE, STATUS_SINGULAR
+from .design import Design
+from .model import _t, model
+from .result import CornerPose
+from .solve import solve
 
 Array = NDArray[np.float64]
 
 __all__ = ["OUTPUTS", "OUTPUT_KEYS", "Metrics", "compute", "design_metrics", "output_keys", "steering_axis",
-           "steering_axis_from_paper", "AT_INFINITY_MM"]
+           "AT_INFINITY_MM"]
 
 #: An instant centre, swing arm or roll centre farther than this from the contact patch
 #: (mm) is reported as at infinity (NaN): 1 km, far beyond any real swing arm.
@@ -219,9 +222,9 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     out["roll_center_z_mm"] = o.where(bad, nan, rc)
     flags = flags + o.where(bad, R_RC_KIN, 0)
     # arm-plane instant axis
-    uf, lf = solver._t(d.uca_front), solver._t(d.lca_front)
-    nu = V.cross(V.sub(solver._t(d.uca_rear), uf), V.sub(U, uf))
-    nl = V.cross(V.sub(solver._t(d.lca_rear), lf), V.sub(L, lf))
+    uf, lf = _t(d.uca_front), _t(d.lca_front)
+    nu = V.cross(V.sub(_t(d.uca_rear), uf), V.sub(U, uf))
+    nl = V.cross(V.sub(_t(d.lca_rear), lf), V.sub(L, lf))
     r1 = V.dot(nu, uf) - nu[0] * W[0]
     r2 = V.dot(nl, lf) - nl[0] * W[0]
     det = nu[1] * nl[2] - nu[2] * nl[1]
@@ -279,20 +282,20 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     return {key: out[key] for key in keys}, flags
 
 
-def compute(pose: solver.CornerPose) -> Metrics:
+def compute(pose: CornerPose) -> Metrics:
     """Every output of CONVENTIONS.md for a solved pose (scalar or array), as :class:`Metrics`.
 
     Infeasible elements are NaN (the pose's ``message`` says why); outputs that are
     undefined on an assembled pose are NaN with a reason (``Metrics.reasons``); at a
     singular pose (a toggle) the rates are NaN.
     """
-    m = solver.model(pose.design)
+    m = model(pose.design)
     keys = output_keys(pose.design)
     if pose.shape == ():
-        if pose.status_code == solver.STATUS_INFEASIBLE:
+        if pose.status_code == STATUS_INFEASIBLE:
             return Metrics({k: math.nan for k in keys}, 0, pose.status_code)
         values, flags = _values(V.SCALAR, m, pose._k, keys)
-        if pose.status_code == solver.STATUS_SINGULAR:
+        if pose.status_code == STATUS_SINGULAR:
             flags |= R_RATES
         return Metrics(values, int(flags), pose.status_code)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -301,15 +304,15 @@ def compute(pose: solver.CornerPose) -> Metrics:
     code = np.asarray(pose.status_code)
     values = {k: np.broadcast_to(np.asarray(v, dtype=np.float64), shape) for k, v in values.items()}
     flags = np.broadcast_to(np.asarray(flags, dtype=np.int64), shape)
-    ok = code != solver.STATUS_INFEASIBLE
-    flags = np.where(ok, flags | np.where(code == solver.STATUS_SINGULAR, R_RATES, 0), 0)
+    ok = code != STATUS_INFEASIBLE
+    flags = np.where(ok, flags | np.where(code == STATUS_SINGULAR, R_RATES, 0), 0)
     values = {k: np.where(ok, v, np.nan) for k, v in values.items()}
     return Metrics(values, flags, code)
 
 
 def design_metrics(design: Design) -> Metrics:
     """The outputs at the design position (travel 0, rack 0), as floats."""
-    return compute(solver.solve(design, 0.0, 0.0))
+    return compute(solve(design, 0.0, 0.0))
 
 
 def steering_axis(lca_outer, uca_outer, side: float = 1.0) -> dict[str, Array]:
@@ -326,9 +329,3 @@ def steering_axis(lca_outer, uca_outer, side: float = 1.0) -> dict[str, Array]:
     return {"caster_deg": np.degrees(np.arctan2(-k[..., 0], k[..., 2])),
             "kpi_deg": np.degrees(np.arctan2(-side * k[..., 1], k[..., 2]))}
 
-
-def steering_axis_from_paper(result) -> dict[str, Array]:
-    """Caster and KPI (deg) of a paper-model pose (:func:`dws_nb.solve_paper` result,
-    scalar or array), after the axis map of CONVENTIONS.md; NaN where it did not assemble."""
-    hp = hardpoints_from_paper(result)
-    return steering_axis(hp["lca_outer"], hp["uca_outer"], 1.0)

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 import dws_nb
-from dws_nb import design as D
-from dws_nb import metrics as M
-from dws_nb import solver as S
-from dws_nb.sweep import SweepTable, sweep
+from dws_nb.corner import design as D
+from dws_nb.corner import metrics as M
+from dws_nb.corner import solve as S
+from dws_nb.corner.sweep import SweepTable, sweep
 
-SWEEP_MODULE = sys.modules["dws_nb.sweep"]  # the module: dws_nb.sweep, the attribute, is the function
+SWEEP_MODULE = sys.modules["dws_nb.corner.sweep"]  # the module; dws_nb.sweep is the function
 
 
 def test_dws_nb_sweep_is_the_function_and_columns_are_in_order():

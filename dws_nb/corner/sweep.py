@@ -1,7 +1,7 @@
 """Sweeps of a hardpoint design into one table of named columns; CSV and JSON export.
 
-:func:`sweep` solves the corner (:mod:`dws_nb.solver`) over travel, rack, or a travel x
-rack grid and computes every output (:mod:`dws_nb.metrics`).  The result is a
+:func:`sweep` solves the corner (:mod:`dws_nb.corner.solve`) over travel, rack, or a travel x
+rack grid and computes every output (:mod:`dws_nb.corner.metrics`).  The result is a
 :class:`SweepTable`: a mapping of column name -> numpy array, the columns being
 ``travel_mm``, ``rack_mm``, ``status``, then the outputs under the keys of CONVENTIONS.md
 (the unit in the name), optionally the solved points, and last ``message`` (why a row
@@ -22,9 +22,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import metrics as M
-from . import solver
-from .geometry import as_finite
+from .._status import STATUS_NAMES, STATUS_OK
+from ..geometry import as_finite
 from .design import Design
+from .model import CHUNK
+from .result import message_at
+from .solve import inputs, solve
 
 Array = NDArray[np.float64]
 
@@ -32,8 +35,8 @@ __all__ = ["SweepTable", "sweep", "MAX_ROWS"]
 
 #: The most rows one sweep may have.
 MAX_ROWS = 10_000_000
-#: Rows solved and measured per block (cache-sized, see dws_nb.solver.CHUNK).
-BLOCK = solver.CHUNK
+#: Rows solved and measured per block (cache-sized, see dws_nb.corner.model.CHUNK).
+BLOCK = CHUNK
 
 
 class SweepTable(Mapping):
@@ -75,8 +78,8 @@ class SweepTable(Mapping):
             flags = np.asarray(met.flags)
             for j in range(codes.shape[0]):
                 parts = []
-                if codes[j] != solver.STATUS_OK:
-                    parts.append(solver._message(pose, (j,)))
+                if codes[j] != STATUS_OK:
+                    parts.append(message_at(pose, (j,)))
                 note = M._note(int(flags[j]), met.data)
                 if note:
                     parts.append(note)
@@ -147,7 +150,7 @@ def sweep(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0, 
     Returns
     -------
     SweepTable
-        ``travel_mm``, ``rack_mm``, ``status``, the outputs of :func:`dws_nb.metrics.output_keys`
+        ``travel_mm``, ``rack_mm``, ``status``, the outputs of :func:`dws_nb.corner.metrics.output_keys`
         (CONVENTIONS keys and signs), the points if asked, ``message``.
     """
     if not isinstance(design, Design):
@@ -161,7 +164,7 @@ def sweep(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0, 
         tf = np.tile(t, r.size)
         rf = np.repeat(r, t.size)
     else:
-        t, r, shape = solver._inputs(t, r)
+        t, r, shape = inputs(t, r)
         n = int(np.prod(shape))
         if n > MAX_ROWS:
             raise ValueError(f"the sweep would have {n} rows; at most {MAX_ROWS} are allowed")
@@ -177,9 +180,9 @@ def sweep(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0, 
     reasons: dict[str, str] = {}
     for lo in range(0, n, BLOCK):
         sl = slice(lo, min(lo + BLOCK, n))
-        pose = solver.solve(design, tf[sl], rf[sl])
+        pose = solve(design, tf[sl], rf[sl])
         met = M.compute(pose)
-        cols["status"][sl] = solver.STATUS_NAMES[pose.status_code]
+        cols["status"][sl] = STATUS_NAMES[pose.status_code]
         for k in keys:
             cols[k][sl] = met[k]
         if include_points:

@@ -12,9 +12,7 @@ read-only float arrays ``(3,)``.  Every construction validates, so
 raises ``ValueError`` naming the key (as its JSON path, e.g. ``hardpoints.uca_outer``)
 and the problem, and nothing is half-applied.
 
-The paper's model meets this one in :func:`hardpoints_from_paper` and
-:func:`design_from_paper`, with the axis map of CONVENTIONS.md (x_iso = -y_paper,
-y_iso = x_paper, z_iso = z_paper) and the scale :data:`PAPER_UNIT_MM`.
+The paper's model meets this one in :mod:`dws_nb.corner.from_paper`.
 """
 
 from __future__ import annotations
@@ -31,7 +29,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
+
+from .model import model
 
 Array = NDArray[np.float64]
 
@@ -44,7 +44,6 @@ __all__ = [
     "CORNERS",
     "PRESETS",
     "PRESET_RANGES",
-    "PAPER_UNIT_MM",
     "load_design",
     "design_from_json",
     "save_design",
@@ -54,8 +53,6 @@ __all__ = [
     "mirror",
     "load_preset",
     "preset_path",
-    "hardpoints_from_paper",
-    "design_from_paper",
 ]
 
 #: The required hardpoints, in the order of CONVENTIONS.md.
@@ -85,14 +82,10 @@ MIN_LENGTH_MM = 1e-3
 #: position, or a spin axis with no lateral component).
 MIN_SINE = 1e-6
 
-#: The length of one of the paper's unit-less "units", in mm, for the paper baseline
-#: preset and :func:`hardpoints_from_paper` (see docs/PRESETS.md).
-PAPER_UNIT_MM = 100.0
-
-#: Shipped presets (``dws_nb/presets/NAME.json``).
+#: Shipped presets (``dws_nb/corner/presets/NAME.json``).
 PRESETS: tuple[str, ...] = ("paper_baseline", "fs_front", "car_sla_front")
 #: The travel and rack ranges (mm) each preset is checked to assemble over, everywhere
-#: on the grid (tests/test_solver.py; docs/PRESETS.md).
+#: on the grid (tests/test_corner_solve.py; docs/PRESETS.md).
 PRESET_RANGES: Mapping[str, Mapping[str, tuple[float, float]]] = {
     "paper_baseline": {"travel_mm": (-40.0, 40.0), "rack_mm": (-10.0, 10.0)},
     "fs_front": {"travel_mm": (-30.0, 30.0), "rack_mm": (-25.0, 25.0)},
@@ -418,9 +411,7 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
         )
         # A design is accepted only if the solver can work with it (it checks the arms
         # can move the wheel at all), so a loaded design never fails every later solve.
-        from . import solver  # noqa: PLC0415  (solver imports this module)
-
-        solver.model(design)
+        model(design)
     except ValueError as exc:
         raise ValueError(f"{source}: {str(exc).removeprefix('invalid design: ')}") from None
     return design
@@ -537,7 +528,7 @@ def preset_path(name: str):
     """The shipped file of preset ``name`` (a ``Traversable``); ``ValueError`` if unknown."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; the presets are: {', '.join(PRESETS)}")
-    return resources.files("dws_nb") / "presets" / f"{name}.json"
+    return resources.files("dws_nb.corner") / "presets" / f"{name}.json"
 
 
 @lru_cache(maxsize=None)
@@ -546,74 +537,3 @@ def load_preset(name: str) -> Design:
     f = preset_path(name)
     data = json.loads(f.read_text(encoding="utf-8"), object_pairs_hook=_pairs_no_duplicates)
     return design_from_dict(data, source=f"preset {name}")
-
-
-# --------------------------------------------------------------------------------------
-# The paper's model as hardpoints (issue item 7)
-# --------------------------------------------------------------------------------------
-
-#: Paper point -> hardpoint.  The upright's real lower joint is ``UprightL`` (carried by
-#: the lower arm; it equals ``LCAout`` in Table 2), its upper one ``UprightU`` (= ``UCAout``
-#: when the loop closes), the steering arm's ``UprightS`` (= ``Rodout``).
-PAPER_POINT_MAP: Mapping[str, str] = {
-    "uca_front": "UCAinF", "uca_rear": "UCAinR", "uca_outer": "UprightU",
-    "lca_front": "LCAinF", "lca_rear": "LCAinR", "lca_outer": "UprightL",
-    "tie_inner": "Rodin", "tie_outer": "UprightS",
-}
-
-
-def paper_to_iso(points_paper: ArrayLike, scale_mm: float = PAPER_UNIT_MM) -> Array:
-    """Paper axes and units ``(..., 3)`` -> ISO 8855 mm: ``(-y, x, z) * scale_mm``."""
-    p = np.asarray(points_paper, dtype=np.float64)
-    if p.ndim == 0 or p.shape[-1] != 3:
-        raise ValueError(f"points_paper must have shape (..., 3), got {p.shape}")
-    return np.stack([-p[..., 1], p[..., 0], p[..., 2]], axis=-1) * scale_mm
-
-
-def _triad(L: Array, U: Array, S: Array) -> Array:
-    """The upright's frame ``(..., 3, 3)`` (rows e, g, h) from its three joints."""
-    e = U - L
-    e = e / np.linalg.norm(e, axis=-1, keepdims=True)
-    q = S - L
-    q = q - np.sum(q * e, axis=-1, keepdims=True) * e
-    g = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.stack([e, g, np.cross(e, g)], axis=-2)
-
-
-def hardpoints_from_paper(result, *, scale_mm: float = PAPER_UNIT_MM, wheel_from: Design | None = None
-                          ) -> dict[str, Array]:
-    """The hardpoints (ISO 8855, mm) of a paper-model pose, scalar or array result.
-
-    ``result`` is a :func:`dws_nb.solve_paper` result (or its ``points`` mapping).  Points
-    map by :data:`PAPER_POINT_MAP` and :func:`paper_to_iso`; the wheel, which the paper does
-    not have, is ``wheel_from``'s (default: the ``paper_baseline`` preset) carried rigidly
-    by the upright frame of (UprightL, UprightU, UprightS).  Returns name -> ``S + (3,)``;
-    NaN where the pose did not assemble.
-    """
-    pts = result.points if hasattr(result, "points") else result
-    out = {h: paper_to_iso(pts[p], scale_mm) for h, p in PAPER_POINT_MAP.items()}
-    ref = load_preset("paper_baseline") if wheel_from is None else wheel_from
-    F0 = _triad(ref.lca_outer, ref.uca_outer, ref.tie_outer)
-    F = _triad(out["lca_outer"], out["uca_outer"], out["tie_outer"])
-    for name in ("wheel_center", "spindle_point"):
-        local = F0 @ (getattr(ref, name) - ref.lca_outer)  # (3,) in the triad
-        out[name] = out["lca_outer"] + np.einsum("...ij,i->...j", F, local)
-    return out
-
-
-def design_from_paper(result, *, scale_mm: float = PAPER_UNIT_MM, name: str | None = None,
-                      wheel_from: Design | None = None) -> Design:
-    """A :class:`Design` at a (scalar, assembled) paper-model pose; see :func:`hardpoints_from_paper`.
-
-    The tyre radius (and damper, vehicle: none) come from ``wheel_from`` (default the
-    ``paper_baseline`` preset).  Raises ``ValueError`` if the pose did not assemble.
-    """
-    status = getattr(result, "status", "ok")
-    if not isinstance(status, str):
-        raise ValueError("design_from_paper needs a scalar paper result; use hardpoints_from_paper for arrays")
-    if status == "infeasible":
-        raise ValueError(f"the paper pose did not assemble: {getattr(result, 'message', '')}")
-    ref = load_preset("paper_baseline") if wheel_from is None else wheel_from
-    hp = hardpoints_from_paper(result, scale_mm=scale_mm, wheel_from=ref)
-    return Design(name=ref.name if name is None else name, corner="front-left", loaded_radius=ref.loaded_radius,
-                  **{k: hp[k] for k in POINT_NAMES})

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import dws_nb
-from dws_nb import design as D
-from dws_nb import metrics as M
-from dws_nb import solver as S
+from dws_nb.corner import design as D
+from dws_nb.corner import metrics as M
+from dws_nb.corner import solve as S
 
 
 def corner(**points):

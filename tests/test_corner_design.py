@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import dws_nb
-from dws_nb import design as D
-from dws_nb import metrics as M
+from dws_nb.corner import design as D
+from dws_nb.corner import from_paper as FP
 
 
 def preset_dict(name="fs_front"):
@@ -195,9 +195,9 @@ def test_lower_arm_vertical_cannot_drive_travel():
 def test_paper_baseline_preset_is_the_paper_pose_scaled():
     r = dws_nb.solve_paper()
     d = dws_nb.load_preset("paper_baseline")
-    assert D.PAPER_UNIT_MM == 100.0
-    hp = D.hardpoints_from_paper(r)
-    for name, paper_name in D.PAPER_POINT_MAP.items():
+    assert FP.PAPER_UNIT_MM == 100.0
+    hp = FP.hardpoints_from_paper(r)
+    for name, paper_name in FP.PAPER_POINT_MAP.items():
         p = r.points[paper_name]
         assert hp[name] == pytest.approx(100.0 * np.array([-p[1], p[0], p[2]]), abs=1e-12)
         assert getattr(d, name) == pytest.approx(hp[name], abs=1e-12)
@@ -209,7 +209,7 @@ def test_paper_baseline_preset_is_the_paper_pose_scaled():
 def test_paper_pose_gives_caster_and_kpi_with_the_same_definitions():
     betas = np.linspace(-0.8, 0.2, 11)
     rs = dws_nb.solve_paper(beta=betas)
-    sa = M.steering_axis_from_paper(rs)
+    sa = FP.steering_axis_from_paper(rs)
     assert sa["caster_deg"].shape == (11,)
     for k, b in enumerate(betas):
         r = dws_nb.solve_paper(beta=float(b))
@@ -231,7 +231,7 @@ def test_paper_pose_that_does_not_assemble():
     r = dws_nb.solve_paper(xRodout=0.2)
     with pytest.raises(ValueError, match="did not assemble: Infeasible: the tie-rod loop"):
         dws_nb.design_from_paper(r)
-    assert np.isnan(M.steering_axis_from_paper(r)["kpi_deg"])
+    assert np.isnan(FP.steering_axis_from_paper(r)["kpi_deg"])
 
 
 def test_save_keeps_permissions_and_writes_one_point_per_line(tmp_path):

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 import dws_nb
-from dws_nb import design as D
-from dws_nb import metrics as M
-from dws_nb import solver as S
+from dws_nb.corner import design as D
+from dws_nb.corner import metrics as M
+from dws_nb.corner import solve as S
+from dws_nb.corner import model as corner_model
 from reference import MOVING, least_squares_solver
 
 
@@ -217,7 +218,7 @@ def test_prepared_models_do_not_outlive_their_design():
     d = D.mirror(dws_nb.load_preset("fs_front"))
     S.solve(d, 1.0)
     ref = weakref.ref(d)
-    assert d in S._MODELS
+    assert d in corner_model._MODELS
     del d
     gc.collect()
     assert ref() is None

@@ -1,0 +1,172 @@
+"""``solve_paper``: the paper's six constraint equations solved exactly inside ``cons``.
+
+One parameter set runs the kernel on Python floats; arrays run it in cache-sized
+blocks on every core.  :func:`track_paper` and :func:`sweep_paper` follow one branch
+over a sequence of ``beta`` by continuity.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from typing import Mapping
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import _ops as V
+from .kernel import _candidates, _choose, _kernel, _points_array
+from .model import POINTS, UNKNOWNS, resolve_params
+from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
+
+Array = NDArray[np.float64]
+
+def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: ArrayLike | Mapping | None = None,
+                **overrides: ArrayLike) -> PaperSolution:
+    """Solve the paper's six constraint equations exactly, inside the domain ``cons``.
+
+    Parameters
+    ----------
+    params : mapping of Table 2 names to values, optional
+        Starts from the Table 2 baseline; ``params`` then ``overrides`` replace values.
+        Any value may be an array; all broadcast together to one shape ``S``.
+    previous : mapping of the six unknowns, or array ``(..., 6)`` in ``UNKNOWNS`` order
+        A previous solution (a slider being dragged, a sweep): the in-domain solution
+        closest to it is chosen (rule ``"continuity"``).  Without it the one closest to
+        the paper's all-zero neutral angles is chosen (rule ``"neutral"``).  Equal
+        distances go to the first candidate in enumeration order.
+    **overrides : Table 2 names with scalar or array values.
+
+    Returns
+    -------
+    PaperSolution
+        ``status`` (ok / infeasible / singular), ``unknowns``, ``points``,
+        ``solutions`` (every in-domain assembly, scalar input), ``residual``, ``message``.
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter name, a non-finite value, shapes that do not broadcast, or a
+        malformed ``previous``.
+    """
+    p = resolve_params(params, **overrides)
+    rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
+    if not isinstance(p["beta"], np.ndarray):
+        ref = _reference(previous, V.SCALAR)
+        kernel = _kernel(V.SCALAR, p, ref, prune=True)
+        out = _choose(V.SCALAR, p, kernel)
+        chosen_points = out.pop("points")
+        points = _points_array(chosen_points)
+    else:
+        shape = p["beta"].shape
+        given = _reference(previous, V.ARRAY)
+        try:
+            ref = tuple(np.broadcast_to(r, shape) for r in given)
+        except ValueError:
+            raise ValueError(f"previous must broadcast to the parameters' shape {shape} (with a last axis of 6), "
+                             f"got shape {np.shape(previous) if not isinstance(previous, Mapping) else 'a mapping'}"
+                             ) from None
+        kernel = chosen_points = None  # recomputed on request: a million elements' candidates are large
+        out, points = _solve_chunks(p, ref, shape)
+    return PaperSolution(
+        params=p, status_code=out["status"], unknowns=out["unknowns"], points=points,
+        residual=out["residual"], n_solutions=out["n_solutions"], angles_unique=out["angles_unique"],
+        rule=rule, _ref=ref, _given_kernel=kernel, _chosen=out["chosen"], _chosen_points=chosen_points,
+    )
+
+
+#: Threads that solve blocks in parallel in array mode (one per core).
+WORKERS = os.cpu_count() or 1
+#: Elements solved per block in array mode: blocks that stay in cache run ~10x faster
+#: than whole million-element arrays (32768 measured best here, with two threads).
+CHUNK = 32768
+
+
+def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
+    size = int(np.prod(shape))
+    flat = {n: a.reshape(-1) for n, a in p.items()}
+    flat_ref = tuple(r.reshape(-1) for r in ref)
+    out = {"status": np.empty(size, np.int8), "n_solutions": np.empty(size, np.int64),
+           "chosen": np.empty(size, np.int64), "residual": np.empty(size),
+           "angles_unique": np.empty(size, bool), "unknowns": {n: np.empty(size) for n in UNKNOWNS}}
+    points = {n: np.empty((3, size)) for n in POINTS}
+
+    def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
+        sl = slice(lo, min(lo + CHUNK, size))
+        pc = {n: a[sl] for n, a in flat.items()}
+        block = _choose(V.ARRAY, pc, _kernel(V.ARRAY, pc, tuple(r[sl] for r in flat_ref)))
+        for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+            out[key][sl] = block[key]
+        for n in UNKNOWNS:
+            out["unknowns"][n][sl] = block["unknowns"][n]
+        for n, v in block["points"].items():
+            for j in range(3):
+                points[n][j, sl] = v[j]
+
+    starts = range(0, size, CHUNK)
+    if len(starts) > 1 and WORKERS > 1:  # numpy's ufuncs release the GIL: blocks run on every core
+        with ThreadPoolExecutor(max_workers=WORKERS) as pool:
+            list(pool.map(solve_block, starts))
+    else:
+        for lo in starts:
+            solve_block(lo)
+    for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+        out[key] = out[key].reshape(shape)
+    out["unknowns"] = {n: v.reshape(shape) for n, v in out["unknowns"].items()}
+    return out, {n: v.T.reshape(shape + (3,)) for n, v in points.items()}
+
+
+def _reference(previous, o) -> tuple:
+    """The six reference angles for the choice: ``previous``, or zeros."""
+    if previous is None:
+        return (0.0,) * 6
+    if isinstance(previous, Mapping):
+        missing = [n for n in UNKNOWNS if n not in previous]
+        if missing:
+            raise ValueError(f"previous must name all six unknowns; missing {missing}")
+        values = [previous[n] for n in UNKNOWNS]
+    else:
+        arr = np.asarray(previous, dtype=np.float64)
+        if arr.shape[-1:] != (6,):
+            raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
+        values = [arr[..., j] for j in range(6)]
+    out = []
+    for v in values:
+        a = np.asarray(v, dtype=np.float64)
+        a = np.where(np.isfinite(a), a, 0.0)  # a previous failure carries no preference
+        out.append(float(a) if (a.ndim == 0 and not o.is_array) else a)
+    return tuple(out)
+
+
+def track_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,
+                previous: ArrayLike | Mapping | None = None, **overrides) -> tuple[Array, NDArray[np.int64]]:
+    """Follow one branch over a 1-D sequence of ``beta``: unknowns ``(N, 6)``, counts ``(N,)``.
+
+    Every point is enumerated in one vectorised call; then each point takes the in-domain
+    solution closest to the one before (the first: closest to ``previous``, else to the
+    neutral zero angles).  A point with no solution (NaN row) passes on the last solution
+    found, so the branch is picked up again where the linkage re-assembles.
+    """
+    values = np.asarray(beta, dtype=np.float64)
+    if values.ndim != 1:
+        raise ValueError(f"beta must be a 1-D sequence of angles, got shape {values.shape}")
+    merged = dict(params or {}, **overrides)
+    merged.pop("beta", None)
+    cands, valid = _candidates(_kernel(V.ARRAY, resolve_params(merged, beta=values), (0.0,) * 6))
+    ref = np.asarray(_reference(previous, V.ARRAY), dtype=np.float64) if previous is not None else np.zeros(6)
+    out = np.full((values.size, 6), np.nan)
+    for k in range(values.size):
+        if valid[k].any():
+            options = cands[k][valid[k]]
+            out[k] = ref = options[np.argmin(np.sum((options - ref) ** 2, axis=1))]
+    return out, np.count_nonzero(valid, axis=-1)
+
+
+def sweep_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,
+                previous: ArrayLike | Mapping | None = None, **overrides) -> list[PaperSolution]:
+    """One scalar :class:`PaperSolution` per ``beta``, on the branch :func:`track_paper` follows."""
+    tracked, _ = track_paper(beta, params, previous=previous, **overrides)
+    merged = dict(params or {}, **overrides)
+    merged.pop("beta", None)
+    return [solve_paper(merged, beta=float(b), previous=None if np.isnan(row[0]) else row)
+            for b, row in zip(np.asarray(beta, dtype=np.float64), tracked)]
