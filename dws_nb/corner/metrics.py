@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from .._status import STATUS_INFEASIBLE, STATUS_SINGULAR
 from .design import Design
-from .model import _t, model
+from .model import model
 from .result import CornerPose
 from .solve import solve
 
@@ -222,9 +222,10 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     out["roll_center_z_mm"] = o.where(bad, nan, rc)
     flags = flags + o.where(bad, R_RC_KIN, 0)
     # arm-plane instant axis
-    uf, lf = _t(d.uca_front), _t(d.lca_front)
-    nu = V.cross(V.sub(_t(d.uca_rear), uf), V.sub(U, uf))
-    nl = V.cross(V.sub(_t(d.lca_rear), lf), V.sub(L, lf))
+    # each arm's plane: through its pivot axis (centre c and direction k of its circle) and its outer joint
+    uf, lf = m.c_u, m.c_l
+    nu = V.cross(m.k_u, V.sub(U, uf))
+    nl = V.cross(m.k_l, V.sub(L, lf))
     r1 = V.dot(nu, uf) - nu[0] * W[0]
     r2 = V.dot(nl, lf) - nl[0] * W[0]
     det = nu[1] * nl[2] - nu[2] * nl[1]
