@@ -13,7 +13,8 @@ from .corner.from_paper import design_from_paper
 from .corner.solve import solve as solve_corner
 from .corner.metrics import design_metrics
 from .corner.sweep import sweep
+from .corner.sensitivity import sensitivity
 
 __all__ = ["solve_paper", "sweep_paper", "track_paper", "__version__",
            "Design", "Vehicle", "load_design", "save_design", "load_preset", "mirror", "design_from_paper",
-           "solve_corner", "design_metrics", "sweep"]
+           "solve_corner", "design_metrics", "sweep", "sensitivity"]
