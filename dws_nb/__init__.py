@@ -14,7 +14,8 @@ from .corner.solve import solve as solve_corner
 from .corner.metrics import design_metrics
 from .corner.sweep import sweep
 from .corner.sensitivity import sensitivity
+from .corner.optimize import optimize
 
 __all__ = ["solve_paper", "sweep_paper", "track_paper", "__version__",
            "Design", "Vehicle", "load_design", "save_design", "load_preset", "mirror", "design_from_paper",
-           "solve_corner", "design_metrics", "sweep", "sensitivity"]
+           "solve_corner", "design_metrics", "sweep", "sensitivity", "optimize"]
