@@ -1,5 +1,6 @@
 """The ``dws-nb`` command line: solve and sweep the paper's model, sweep and measure hardpoint
-designs (``sweep --design FILE|--preset NAME``, ``metrics``), serve the app.
+designs (``sweep --design FILE|--preset NAME``, ``metrics``), move hardpoints towards targets
+(``optimize``), serve the app.
 
 Every command prints to stdout and returns 0 on success; a bad name or value prints one
 line ``dws-nb: error: ...`` naming it on stderr and returns 2.
@@ -192,11 +193,43 @@ def _parser() -> argparse.ArgumentParser:
     m = sub.add_parser("metrics", help="every output of CONVENTIONS.md at a design's design position")
     _design_source(m.add_mutually_exclusive_group(required=True))
     m.add_argument("--format", choices=("json", "table"), default="table")
+    o = sub.add_parser("optimize", help="move hardpoints of a design towards output targets (least squares)")
+    _design_source(o.add_mutually_exclusive_group(required=True))
+    o.add_argument("--targets", required=True, metavar="FILE",
+                   help="targets JSON: a list of {output, travel_mm, rack_mm, value, weight, tol} (USER_GUIDE.md)")
+    o.add_argument("--free", action="append", required=True, metavar="POINT:AXES",
+                   help="a hardpoint and the axes it may move along, e.g. tie_inner:xyz (repeatable)")
+    o.add_argument("--bounds", type=float, default=None, metavar="MM",
+                   help="box half-width around each free coordinate's start (mm, default 20)")
+    o.add_argument("--out", required=True, metavar="FILE", help="where to write the moved design (JSON)")
     v = sub.add_parser("serve", help="serve the DWS Explorer with Voila and print its address")
     v.add_argument("--port", type=int, default=8866)
     v.add_argument("--host", default="127.0.0.1")
     v.add_argument("--notebook", default=None, help="the explorer notebook (default: the project's own)")
     return ap
+
+
+def optimize_command(args) -> int:
+    """``dws-nb optimize``: a progress line on stderr, the before/after table on stdout, the
+    moved design written to ``--out``; 0 when every target is met, 1 for another outcome
+    (conflict, bound, ...: the table says which), 2 on a usage error (raised)."""
+    from .corner.optimize import DEFAULT_BOUND_MM, optimize
+
+    design = load_source(args)
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {args.out!r}: the folder {str(out.parent)!r} does not exist")
+    bounds = DEFAULT_BOUND_MM if args.bounds is None else args.bounds
+
+    def progress(k: int, cost: float) -> None:
+        print(f"\roptimize: iteration {k:3d}  cost {cost:.6g}", end="", file=sys.stderr, flush=True)
+
+    r = optimize(design, args.targets, args.free, bounds, progress=progress)
+    print(file=sys.stderr)
+    hp_design.save_design(r.design, out)
+    sys.stdout.write(f"design: {design.name}\nstatus: {r.status}\nmessage: {r.message}\n\n{r.summary()}\n"
+                     f"\nwritten: {out}\n")
+    return 0 if r.status == "converged" else 1
 
 
 def explorer_notebook(path: str | None = None) -> Path:
@@ -289,6 +322,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "serve":
             return serve(args)
+        if args.command == "optimize":
+            return optimize_command(args)
         if args.command == "solve":
             result = paper.solve_paper(parse_sets(args.set))
             if args.format == "json":
