@@ -8,6 +8,7 @@ app in :mod:`dws_nb.ui` (the only package that imports the widget libraries).
 
 from ._version import __version__
 from .paper import solve_paper, sweep_paper, track_paper
+from .paper.sensitivity import paper_sensitivity
 from .corner.design import Design, Vehicle, load_design, load_preset, mirror, save_design
 from .corner.from_paper import design_from_paper
 from .corner.solve import solve as solve_corner
@@ -18,4 +19,4 @@ from .corner.optimize import optimize
 
 __all__ = ["solve_paper", "sweep_paper", "track_paper", "__version__",
            "Design", "Vehicle", "load_design", "save_design", "load_preset", "mirror", "design_from_paper",
-           "solve_corner", "design_metrics", "sweep", "sensitivity", "optimize"]
+           "solve_corner", "design_metrics", "sweep", "sensitivity", "optimize", "paper_sensitivity"]

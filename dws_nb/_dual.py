@@ -187,12 +187,12 @@ DUAL = _DualOps()
 
 
 def seed(values, n: int, first: int, ndim: int) -> tuple[Dual, ...]:
-    """The Duals of independent variables ``values`` (floats), directions ``first``,
-    ``first + 1``, ... of ``n``; their tangents are shaped ``(n,) + (1,) * ndim`` so they
-    broadcast over poses of ``ndim`` dimensions."""
+    """The Duals of independent variables ``values`` (floats, or arrays of ``ndim``
+    dimensions), directions ``first``, ``first + 1``, ... of ``n``; their tangents are
+    shaped ``(n,) + (1,) * ndim`` so they broadcast over poses of ``ndim`` dimensions."""
     out = []
     for j, v in enumerate(values):
         d = np.zeros((n,) + (1,) * ndim)
         d[first + j] = 1.0
-        out.append(Dual(float(v), d))
+        out.append(Dual(np.asarray(v, dtype=np.float64) if np.ndim(v) else float(v), d))
     return tuple(out)
