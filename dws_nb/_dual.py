@@ -65,7 +65,12 @@ class Dual:
 
     def __mul__(self, b):
         if type(b) is Dual:
-            return Dual(self.v * b.v, self.d * b.v + b.d * self.v)
+            t = self.d * b.v
+            u = b.d * self.v
+            if t.shape == u.shape:  # the common case: add in place, one temporary less
+                t += u
+                return Dual(self.v * b.v, t)
+            return Dual(self.v * b.v, t + u)
         return Dual(self.v * b, self.d * b)
 
     __rmul__ = __mul__

@@ -45,8 +45,11 @@ from scipy.optimize import least_squares
 
 from . import metrics as M
 from .design import Design
-from .sensitivity import AXES, sensitivity
+from .result import message_at
+from .sensitivity import AXES
+from .solve import solve
 from .sweep import json_number
+from .tangents import derivatives
 
 Array = NDArray[np.float64]
 
@@ -316,17 +319,17 @@ class _Problem:
         n, m = self.value.size, len(self.free)
         try:
             d = _moved(self.design, self.free, x)
-            S = sensitivity(d, self.travel, self.rack)
+            pose = solve(d, self.travel, self.rack)
         except ValueError as exc:  # the moved points make a degenerate or unworkable design
             out = (np.full(n, INFEASIBLE_RESIDUAL), np.zeros((n, m)), np.full(n, np.nan), str(exc))
             self._cache = {key: out}
             return out
+        met, der = derivatives(pose, self.free)  # the free coordinates' directions only
         y = np.empty(n)
         J = np.empty((n, m))
         for t, lo, hi in zip(self.targets, self.bounds[:-1], self.bounds[1:]):
-            y[lo:hi] = S.metrics[t.output][lo:hi]
-            mat = S.matrix(t.output)[lo:hi]
-            J[lo:hi] = np.stack([mat[..., S.points.index(p), a] for p, a in self.free], axis=-1)
+            y[lo:hi] = met[t.output][lo:hi]
+            J[lo:hi] = der[t.output][:, lo:hi].T
         r = self.weight * (y - self.value)
         J = self.weight[:, None] * J
         bad = ~(np.isfinite(r) & np.all(np.isfinite(J), axis=1))
@@ -334,7 +337,7 @@ class _Problem:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             k = int(np.searchsorted(self.bounds, i, side="right") - 1)
-            msg = S.message[i] if S.status[i] == "infeasible" else S.reasons.get(self.targets[k].output, "")
+            msg = message_at(pose, (i,)) if not pose.ok[i] else met.reasons.get(self.targets[k].output, "")
             why = f"target {k} ({self.targets[k].output}) at travel {self.travel[i]:.6g} mm, rack " \
                   f"{self.rack[i]:.6g} mm: {msg}"
             r = np.where(bad, INFEASIBLE_RESIDUAL, r)

@@ -31,12 +31,13 @@ alongside, whose reasons say why.
 from __future__ import annotations
 
 import dataclasses
+from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .. import _ops as V
-from .._dual import DUAL, Dual, seed, tangent
+from .._dual import DUAL, Dual, seed, tangent, value
 from . import metrics as M
 from .design import Design
 from .kinematics import _kinematics
@@ -70,12 +71,13 @@ def _circle(front: V.Vec, rear: V.Vec, outer: V.Vec):
 
 def _flip(v: V.Vec, ref: V.Vec) -> V.Vec:
     """``v`` oriented like the prepared model's ``ref`` (the model may have turned an axis)."""
-    return v if np.dot([np.asarray(x.v) for x in v], ref) > 0.0 else V.scale(-1.0, v)
+    return v if np.dot([np.asarray(value(x)) for x in v], ref) > 0.0 else V.scale(-1.0, v)
 
 
 def dual_model(m: _Model, pts: dict[str, V.Vec]) -> _Model:
     """The prepared model of :func:`dws_nb.corner.model.model` rebuilt from Dual hardpoints
-    ``pts`` (name -> 3-vector of Duals): the same fields, each carrying its derivatives.
+    ``pts`` (name -> 3-vector of Duals, or of floats for coordinates held fixed): the same
+    fields, each carrying its derivatives.
 
     The branch signs, the side and the start table are those of ``m`` (discrete, they do
     not vary); ``loaded_radius`` is not a hardpoint and stays a number.
@@ -116,13 +118,17 @@ def dual_model(m: _Model, pts: dict[str, V.Vec]) -> _Model:
     return dataclasses.replace(m, **fields)
 
 
-def derivatives(pose: CornerPose) -> tuple[M.Metrics, dict[str, Array]]:
+def derivatives(pose: CornerPose, only: Sequence[tuple[str, int]] | None = None
+                ) -> tuple[M.Metrics, dict[str, Array]]:
     """Every output of ``pose`` and its derivatives with respect to every hardpoint coordinate.
 
     Parameters
     ----------
     pose : CornerPose
         A solved pose (:func:`dws_nb.corner.solve.solve`), scalar or of shape ``S``.
+    only : sequence of ``(point, axis index)``, optional
+        Differentiate with respect to these coordinates only (the cost grows with their
+        number): the optimiser's free coordinates.
 
     Returns
     -------
@@ -131,15 +137,26 @@ def derivatives(pose: CornerPose) -> tuple[M.Metrics, dict[str, Array]]:
     derivs : dict
         Output key -> array ``(n_points, 3) + S``: d(output)/d(coordinate) in the output's
         unit per mm, the points in :func:`coordinates` order, the axes x, y, z (ISO 8855),
-        at fixed travel and rack.  NaN where the output is NaN.
+        at fixed travel and rack; with ``only``, ``(len(only),) + S`` in its order.  NaN
+        where the output is NaN.
     """
     d = pose.design
     m = model(d)
     met = M.compute(pose)
     names = coordinates(d)
     shape = pose.shape
-    n = 3 * len(names) + 1  # the coordinates, then theta
-    pts = {name: seed(getattr(d, name), n, 3 * i, len(shape)) for i, name in enumerate(names)}
+    if only is None:
+        n = 3 * len(names) + 1  # the coordinates, then theta
+        pts = {name: seed(getattr(d, name), n, 3 * i, len(shape)) for i, name in enumerate(names)}
+        out_shape = (len(names), 3)
+    else:
+        n = len(only) + 1
+        pts = {name: tuple(float(c) for c in getattr(d, name)) for name in names}
+        for j, (name, axis) in enumerate(only):
+            p = list(pts[name])
+            p[axis] = seed([p[axis]], n, j, len(shape))[0]
+            pts[name] = tuple(p)
+        out_shape = (len(only),)
     theta = np.asarray(pose.lca_angle_rad, dtype=np.float64)
     d_theta = np.zeros((n,) + shape)
     d_theta[-1] = 1.0
@@ -156,5 +173,5 @@ def derivatives(pose: CornerPose) -> tuple[M.Metrics, dict[str, Array]]:
             t = np.broadcast_to(tangent(values[key]), (n,) + shape)
             total = t[:-1] + t[-1:] * dth
             total = np.where(np.isnan(np.asarray(met[key])), np.nan, total)
-            out[key] = total.reshape((len(names), 3) + shape)
+            out[key] = total.reshape(out_shape + shape)
     return met, out
