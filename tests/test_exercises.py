@@ -249,3 +249,50 @@ def test_teachers_version_differs_from_the_students_only_in_the_answer_cells(pat
             assert "TODO" in s.source and "TODO" not in t.source
         else:
             assert s.source == t.source
+
+
+# ---- exercise 6: sensitivity (hardpoint model) ---------------------------------------
+
+
+def _bump_steer_20(dz):
+    """Independent of the check: the corner re-solved with tie_inner moved up by dz (mm)."""
+    import dataclasses
+
+    d = dws_nb.load_preset("fs_front")
+    moved = dataclasses.replace(d, tie_inner=d.tie_inner + np.array([0.0, 0.0, dz]))
+    return float(dws_nb.sweep(moved, 20.0)["bump_steer_deg_per_mm"][0])
+
+
+def test_sensitivity_accepts_a_central_difference_and_the_first_order_move():
+    h = 0.1
+    g = (_bump_steer_20(h) - _bump_steer_20(-h)) / (2 * h)
+    move = -_bump_steer_20(0.0) / g
+    assert g < 0 and move > 0
+    r = ex.check_sensitivity(g, move)
+    assert r.ok, str(r)
+    assert "first-order move" in r.message and "99." in r.message and "up" in r.message
+    assert abs(_bump_steer_20(move)) < 0.01 * abs(_bump_steer_20(0.0))  # what the message claims, independently
+
+
+@pytest.mark.parametrize("scale_g, scale_m, words", [
+    (-1.0, 1.0, ["wrong sign"]),
+    (2.0, 1.0, ["2.00 times", "2 h"]),
+    (1.3, 1.0, ["is not bump_steer_deg_per_mm"]),
+    (1.0, -1.0, ["wrong way"]),
+    (1.0, 0.5, ["does not cancel"]),
+])
+def test_sensitivity_rejects_the_usual_slips(scale_g, scale_m, words):
+    h = 0.1
+    g = (_bump_steer_20(h) - _bump_steer_20(-h)) / (2 * h)
+    move = -_bump_steer_20(0.0) / g
+    _wrong(ex.check_sensitivity(g * scale_g, move * scale_m), *words)
+
+
+def test_sensitivity_names_toe_instead_of_bump_steer_and_placeholders():
+    import dataclasses
+
+    d = dws_nb.load_preset("fs_front")
+    toe = [float(dws_nb.sweep(dataclasses.replace(d, tie_inner=d.tie_inner + [0.0, 0.0, s * 0.1]), 20.0)["toe_deg"][0])
+           for s in (1, -1)]
+    _wrong(ex.check_sensitivity((toe[0] - toe[1]) / 0.2, 1.0), "derivative of toe_deg")
+    _wrong(ex.check_sensitivity(None, None), "no answer yet for the derivative")
