@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _ops
+
 __all__ = ["Dual", "DUAL", "value", "tangent", "seed"]
 
 
@@ -171,21 +173,10 @@ class _DualOps:
         safe = cls.where(zero, 1.0, b)
         return cls.where(zero, default, a / safe)
 
-    not_ = staticmethod(np.logical_not)
-
-    @staticmethod
-    def and_(*conds):
-        out = conds[0]
-        for c in conds[1:]:
-            out = out & c
-        return out
-
-    @staticmethod
-    def or_(*conds):
-        out = conds[0]
-        for c in conds[1:]:
-            out = out | c
-        return out
+    # conditions are plain boolean arrays (comparisons compare values): numpy's own
+    not_ = staticmethod(_ops.ARRAY.not_)
+    and_ = staticmethod(_ops.ARRAY.and_)
+    or_ = staticmethod(_ops.ARRAY.or_)
 
 
 DUAL = _DualOps()
