@@ -27,9 +27,7 @@ from scipy.optimize import least_squares
 
 import dws_nb
 from dws_nb.corner import design as D
-from dws_nb.corner import metrics as M
 from dws_nb.corner import optimize as O
-from dws_nb.corner.solve import solve
 
 HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE)]
@@ -89,16 +87,8 @@ def compare(design, name: str, targets, free_spec, bound: float) -> None:
     prob = O._Problem(design, O.parse_targets(targets, design), O.parse_free(free_spec, design), None)
     box = O.parse_bounds(bound, prob.free)
 
-    def residual(x):  # the same residuals, from the exact solver only
-        try:
-            pose = solve(O._moved(design, prob.free, x), prob.travel, prob.rack)
-        except ValueError:
-            return np.full(prob.value.size, O.INFEASIBLE_RESIDUAL)
-        met = M.compute(pose)
-        y = np.concatenate([np.asarray(met[t.output])[lo:hi] for t, lo, hi in
-                            zip(prob.targets, prob.bounds[:-1], prob.bounds[1:])])
-        res = prob.weight * (y - prob.value)
-        return np.where(np.isfinite(res), res, O.INFEASIBLE_RESIDUAL)
+    def residual(x):  # the same residuals (the exact solver's outputs), without their Jacobian
+        return prob.evaluate(x)[0]
 
     def fd_run():
         return least_squares(residual, np.zeros(len(prob.free)), jac="2-point", bounds=(-box, box), method="trf",

@@ -295,8 +295,10 @@ def _moved(design: Design, free, x: Array) -> Design:
 
 
 class _Problem:
-    """The residuals and Jacobian of the targets at offsets x of the free coordinates,
-    evaluated together (one sensitivity call over every target pose) and cached."""
+    """The residuals of the targets at offsets x of the free coordinates (one solve over every
+    target pose) and, on request, their Jacobian (the free coordinates' exact derivatives at
+    that solved pose); the last x is cached, since least_squares asks for the residual at a
+    trial x and for the Jacobian only where it accepts the step."""
 
     def __init__(self, design: Design, targets, free, cancel):
         self.design, self.targets, self.free, self.cancel = design, targets, free, cancel
@@ -305,34 +307,30 @@ class _Problem:
         self.value = np.concatenate([t.value.reshape(-1) for t in targets])
         self.weight = np.concatenate([np.full(t.size, t.weight) for t in targets])
         self.bounds = np.cumsum([0] + [t.size for t in targets])
-        self.cols = [(free_p, a) for free_p, a in free]
-        self._cache: dict[bytes, tuple] = {}
+        self._key: bytes | None = None
+        self._state: tuple = ()
+        self._jac: Array | None = None
         self.evaluations = 0
 
     def evaluate(self, x: Array) -> tuple:
-        """(residual, jacobian, outputs per pose, why-not or '')."""
+        """(residual, outputs per pose, why-not or '') at ``x``."""
         key = np.asarray(x, dtype=np.float64).tobytes()
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
+        if key == self._key:
+            return self._state[:3]
         self.evaluations += 1
-        n, m = self.value.size, len(self.free)
+        n = self.value.size
+        self._key, self._jac = key, None
         try:
-            d = _moved(self.design, self.free, x)
-            pose = solve(d, self.travel, self.rack)
+            pose = solve(_moved(self.design, self.free, x), self.travel, self.rack)
         except ValueError as exc:  # the moved points make a degenerate or unworkable design
-            out = (np.full(n, INFEASIBLE_RESIDUAL), np.zeros((n, m)), np.full(n, np.nan), str(exc))
-            self._cache = {key: out}
-            return out
-        met, der = derivatives(pose, self.free)  # the free coordinates' directions only
+            self._state = (np.full(n, INFEASIBLE_RESIDUAL), np.full(n, np.nan), str(exc), None, np.ones(n, bool))
+            return self._state[:3]
+        met = M.compute(pose)
         y = np.empty(n)
-        J = np.empty((n, m))
         for t, lo, hi in zip(self.targets, self.bounds[:-1], self.bounds[1:]):
             y[lo:hi] = met[t.output][lo:hi]
-            J[lo:hi] = der[t.output][:, lo:hi].T
         r = self.weight * (y - self.value)
-        J = self.weight[:, None] * J
-        bad = ~(np.isfinite(r) & np.all(np.isfinite(J), axis=1))
+        bad = ~np.isfinite(r)
         why = ""
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
@@ -341,10 +339,23 @@ class _Problem:
             why = f"target {k} ({self.targets[k].output}) at travel {self.travel[i]:.6g} mm, rack " \
                   f"{self.rack[i]:.6g} mm: {msg}"
             r = np.where(bad, INFEASIBLE_RESIDUAL, r)
-            J = np.where(bad[:, None], 0.0, J)
-        out = (r, J, y, why)
-        self._cache = {key: out}  # least_squares asks for fun(x) then jac(x) at the same x
-        return out
+        self._state = (r, y, why, pose, bad)
+        return self._state[:3]
+
+    def jacobian(self, x: Array) -> Array:
+        """d residual / d x ``(n_poses, n_free)``: zero rows where the residual is the penalty."""
+        self.evaluate(x)
+        if self._jac is None:
+            _, _, _, pose, bad = self._state
+            J = np.zeros((self.value.size, len(self.free)))
+            if pose is not None:
+                _, der = derivatives(pose, self.free)  # the free coordinates' directions only
+                for t, lo, hi in zip(self.targets, self.bounds[:-1], self.bounds[1:]):
+                    J[lo:hi] = der[t.output][:, lo:hi].T
+                J = self.weight[:, None] * J
+                J = np.where(bad[:, None] | ~np.isfinite(J), 0.0, J)
+            self._jac = J
+        return self._jac
 
 
 def optimize(design: Design, targets: Any, free: Any, bounds_mm: Any = DEFAULT_BOUND_MM, *,
@@ -386,12 +397,12 @@ def optimize(design: Design, targets: Any, free: Any, bounds_mm: Any = DEFAULT_B
     prob = _Problem(design, targets, free, cancel)
     names = [f"{p}:{AXES[a]}" for p, a in free]
     x0 = np.zeros(len(free))
-    r0, _, y0, why0 = prob.evaluate(x0)
+    r0, y0, why0 = prob.evaluate(x0)
     before = _split(prob, y0)
     history = [0.5 * float(r0 @ r0)]
 
     def finish(x, status, message):
-        r, _, y, _ = prob.evaluate(x)
+        r, y, _ = prob.evaluate(x)
         moved_design = _moved(design, free, x) if np.any(x) else design
         if moved_design is not design:
             moved_design = dataclasses.replace(moved_design, name=f"{design.name} (optimised)".strip())
@@ -411,7 +422,8 @@ def optimize(design: Design, targets: Any, free: Any, bounds_mm: Any = DEFAULT_B
         return prob.evaluate(x)[0]
 
     def jac(x):
-        r, J, _, _ = prob.evaluate(x)
+        r = prob.evaluate(x)[0]
+        J = prob.jacobian(x)
         if not np.array_equal(x, best["x"]):  # a new accepted iterate
             history.append(0.5 * float(r @ r))
             if progress is not None:
@@ -426,7 +438,7 @@ def optimize(design: Design, targets: Any, free: Any, bounds_mm: Any = DEFAULT_B
         return finish(best["x"], "cancelled", f"cancelled after {len(history) - 1} iterations; the best design so "
                                               f"far has cost {history[-1]:.6g}")
     x = np.clip(res.x, -box, box)
-    r, _, y, why = prob.evaluate(x)
+    r, y, why = prob.evaluate(x)
     cost = 0.5 * float(r @ r)
     if cost != history[-1]:
         history.append(cost)
@@ -447,7 +459,7 @@ def optimize(design: Design, targets: Any, free: Any, bounds_mm: Any = DEFAULT_B
     if at_bound:
         return finish(x, "bound", f"stopped at the bound of the box ({', '.join(at_bound)}) without meeting every "
                                   f"target; widen bounds_mm or free other coordinates; {residual}")
-    idle = [n for n, col, b in zip(names, prob.evaluate(x)[1].T, box) if np.max(np.abs(col)) * b < IDLE_EFFECT]
+    idle = [n for n, col, b in zip(names, prob.jacobian(x).T, box) if np.max(np.abs(col)) * b < IDLE_EFFECT]
     idle = f"; {', '.join(idle)} do not affect these targets at these poses" if idle else ""
     return finish(x, "conflict", "the targets cannot all be met by moving these coordinates: this is the best "
                                  f"compromise (a least-squares minimum inside the box); {residual}{idle}")
