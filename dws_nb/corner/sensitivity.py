@@ -33,7 +33,7 @@ __all__ = ["Sensitivity", "sensitivity", "AXES", "MAX_POSES"]
 
 #: The axes of a hardpoint's coordinates (ISO 8855).
 AXES: tuple[str, ...] = ("x", "y", "z")
-#: The most poses one call may differentiate (each carries 37 directions).
+#: The most poses one call may differentiate (each carries up to 37 tangent directions).
 MAX_POSES = 1_000_000
 
 
