@@ -66,15 +66,19 @@ POINT_NAMES: tuple[str, ...] = (
 DAMPER_POINT_NAMES: tuple[str, ...] = ("damper_chassis", "damper_outer")
 #: The bodies ``damper_outer`` may be fixed to.
 DAMPER_BODIES: tuple[str, ...] = ("lca", "uca", "upright")
-#: Corner name -> side (+1 left, outboard = +y; -1 right, outboard = -y).
-CORNERS: Mapping[str, int] = {"front-left": 1, "front-right": -1}
+#: Corner name -> side (+1 left, outboard = +y; -1 right, outboard = -y).  A front corner's
+#: ``tie_inner`` rides on the rack; a rear corner's tie rod is a toe link whose inner joint
+#: is fixed to the chassis (the rack moves nothing).
+CORNERS: Mapping[str, int] = {"front-left": 1, "front-right": -1, "rear-left": 1, "rear-right": -1}
 UNITS = "mm"
 AXES = "ISO8855"
 
 _TOP_KEYS = ("name", "units", "axes", "corner", "hardpoints", "damper_outer_on", "tire", "vehicle")
 _REQUIRED_TOP = ("units", "axes", "corner", "hardpoints", "tire")
 _TIRE_KEYS = ("loaded_radius",)
-_VEHICLE_KEYS = ("wheelbase", "cg_height", "front_brake_fraction", "spring_rate_n_per_mm")
+_VEHICLE_KEYS = ("wheelbase", "cg_height", "front_brake_fraction", "spring_rate_n_per_mm", "rear_drive_fraction")
+#: Vehicle keys that are shares in [0, 1].
+_FRACTION_KEYS = ("front_brake_fraction", "rear_drive_fraction")
 
 #: Two points closer than this are coincident, a link shorter than this has zero length (mm).
 MIN_LENGTH_MM = 1e-3
@@ -103,14 +107,17 @@ class Vehicle:
     """Whole-vehicle data some outputs need; each is optional (``None``).
 
     wheelbase : mm.  cg_height : mm, above the ground.  front_brake_fraction : share of
-    the braking force on the front axle, in [0, 1].  spring_rate_n_per_mm : the spring
-    on the damper's axis (N/mm), for the wheel rate.
+    the braking force on the front axle, in [0, 1] (the rear axle takes the rest).
+    spring_rate_n_per_mm : the spring on the damper's axis (N/mm), for the wheel rate.
+    rear_drive_fraction : share of the drive force on the rear axle, in [0, 1] (1 for
+    rear-wheel drive), for a rear corner's anti-squat.
     """
 
     wheelbase: float | None = None
     cg_height: float | None = None
     front_brake_fraction: float | None = None
     spring_rate_n_per_mm: float | None = None
+    rear_drive_fraction: float | None = None
 
     def __post_init__(self) -> None:
         errors: list[str] = []
@@ -121,7 +128,7 @@ class Vehicle:
             v = _number(value, f"vehicle.{key}", errors)
             if v is None:
                 continue
-            if key == "front_brake_fraction":
+            if key in _FRACTION_KEYS:
                 if not 0.0 <= v <= 1.0:
                     errors.append(f"vehicle.{key}: must be between 0 and 1, got {v!r}")
             elif v <= 0.0:
@@ -134,6 +141,11 @@ class Vehicle:
         """True when wheelbase, cg_height and front_brake_fraction are all given."""
         return None not in (self.wheelbase, self.cg_height, self.front_brake_fraction)
 
+    @property
+    def has_anti_squat_data(self) -> bool:
+        """True when wheelbase, cg_height and rear_drive_fraction are all given."""
+        return None not in (self.wheelbase, self.cg_height, self.rear_drive_fraction)
+
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class Design:
@@ -142,7 +154,8 @@ class Design:
     Attributes
     ----------
     name : str
-    corner : ``"front-left"`` or ``"front-right"``.
+    corner : ``"front-left"``, ``"front-right"``, ``"rear-left"`` or ``"rear-right"`` (a
+        rear corner's ``tie_inner`` is a toe link's chassis joint: the rack moves nothing).
     uca_front, uca_rear, uca_outer, lca_front, lca_rear, lca_outer, tie_inner, tie_outer,
     wheel_center, spindle_point : read-only arrays ``(3,)``, mm, chassis frame, at the
         design position (travel 0, rack 0).
@@ -205,6 +218,16 @@ class Design:
     def side(self) -> int:
         """+1 for a left corner (outboard = +y), -1 for a right one."""
         return CORNERS[self.corner]
+
+    @property
+    def is_rear(self) -> bool:
+        """True for a rear corner (a toe link fixed to the chassis instead of a rack)."""
+        return self.corner.startswith("rear-")
+
+    @property
+    def axle(self) -> str:
+        """``"front"`` or ``"rear"``."""
+        return "rear" if self.is_rear else "front"
 
     @property
     def has_damper(self) -> bool:
@@ -514,7 +537,7 @@ def save_design(design: Design, path: str | os.PathLike) -> None:
 def mirror(design: Design) -> Design:
     """The same corner on the other side: y -> -y for every point, left <-> right."""
     flip = np.array([1.0, -1.0, 1.0])
-    other = {1: "front-right", -1: "front-left"}[design.side]
+    other = f"{design.axle}-{'right' if design.side > 0 else 'left'}"
     pts = {n: p * flip for n, p in design.hardpoints.items()}
     return dataclasses.replace(design, corner=other, **pts)
 

@@ -37,7 +37,7 @@ from .solve import solve
 Array = NDArray[np.float64]
 
 __all__ = ["OUTPUTS", "OUTPUT_KEYS", "Metrics", "compute", "design_metrics", "output_keys", "steering_axis",
-           "AT_INFINITY_MM"]
+           "AT_INFINITY_MM", "contact_rates"]
 
 #: An instant centre, swing arm or roll centre farther than this from the contact patch
 #: (mm) is reported as at infinity (NaN): 1 km, far beyond any real swing arm.
@@ -66,7 +66,11 @@ OUTPUTS: tuple[tuple[str, str, str], ...] = (
     ("svic_x_mm", "mm", "side-view instant centre (velocity pole in the plane y = W_y), x"),
     ("svic_z_mm", "mm", "side-view instant centre, z"),
     ("svsa_mm", "mm", "side-view swing arm, XZ distance C -> SVIC; + = IC behind C"),
-    ("anti_dive_pct", "%", "100 front_brake_fraction (wheelbase / cg_height) v_x / v_z of C under bump"),
+    ("anti_dive_pct", "%", "front corner: 100 front_brake_fraction (wheelbase / cg_height) v_x / v_z of C under bump"),
+    ("anti_squat_pct", "%",
+     "rear corner, chassis-mounted differential: 100 rear_drive_fraction (wheelbase / cg_height) (-v_x / v_z) of W"),
+    ("anti_lift_pct", "%",
+     "rear corner, outboard brakes: 100 (1 - front_brake_fraction) (wheelbase / cg_height) (-v_x / v_z) of C"),
     ("track_change_mm", "mm", "change of C_y from design times side; + = outwards"),
     ("wheelbase_change_mm", "mm", "change of W_x from design; + = forward"),
     ("camber_gain_deg_per_mm", "deg/mm", "d camber / d travel (analytic, fixed rack)"),
@@ -83,6 +87,7 @@ _DAMPER_KEYS = ("damper_length_mm", "motion_ratio")
 
 # why an output is NaN on a pose that assembled (bit flags per element)
 R_AXIS_FLAT, R_RC_KIN, R_RC_PLANES, R_FVIC, R_SVIC, R_ANTI_DIVE, R_RATES = 1, 2, 4, 8, 16, 32, 64
+R_ANTI_SQUAT, R_ANTI_LIFT = 128, 256
 REASONS: Mapping[int, tuple[str, tuple[str, ...]]] = {
     R_AXIS_FLAT: ("the steering axis is parallel to the ground, so it meets neither the ground nor the plane "
                   "z = W_z", ("scrub_radius_mm", "kingpin_offset_wc_mm", "caster_offset_ground_mm",
@@ -97,9 +102,11 @@ REASONS: Mapping[int, tuple[str, tuple[str, ...]]] = {
     R_SVIC: ("the side-view instant centre is at infinity: the upright translates in side view (arms parallel "
              "in side view)", ("svic_x_mm", "svic_z_mm", "svsa_mm")),
     R_ANTI_DIVE: ("anti-dive is undefined: the contact patch does not move vertically", ("anti_dive_pct",)),
+    R_ANTI_SQUAT: ("anti-squat is undefined: the wheel centre does not move vertically", ("anti_squat_pct",)),
+    R_ANTI_LIFT: ("anti-lift is undefined: the contact patch does not move vertically", ("anti_lift_pct",)),
     R_RATES: ("rates per mm of travel are undefined at a toggle",
               ("roll_center_z_mm", "fvic_y_mm", "fvic_z_mm", "fvsa_mm", "svic_x_mm", "svic_z_mm", "svsa_mm",
-               "anti_dive_pct", "camber_gain_deg_per_mm", "bump_steer_deg_per_mm", "motion_ratio",
+               "anti_dive_pct", "anti_squat_pct", "anti_lift_pct", "camber_gain_deg_per_mm", "bump_steer_deg_per_mm", "motion_ratio",
                "wheel_rate_n_per_mm")),
 }
 
@@ -107,12 +114,19 @@ _DEG = 180.0 / math.pi
 
 
 def output_keys(design: Design) -> tuple[str, ...]:
-    """The output keys ``design`` has data for, in CONVENTIONS order: anti-dive needs the
-    vehicle's wheelbase, cg_height and front_brake_fraction; the damper keys a damper; the
-    wheel rate a damper and a spring rate.  The others are always present."""
+    """The output keys ``design`` has data for, in CONVENTIONS order: anti-dive (front
+    corners) needs the vehicle's wheelbase, cg_height and front_brake_fraction; anti-lift
+    (rear corners) the same; anti-squat (rear corners) wheelbase, cg_height and
+    rear_drive_fraction; the damper keys a damper; the wheel rate a damper and a spring
+    rate.  The others are always present."""
     keys = []
+    veh, rear = design.vehicle, design.is_rear
     for k in OUTPUT_KEYS:
-        if k == "anti_dive_pct" and not design.vehicle.has_anti_dive_data:
+        if k == "anti_dive_pct" and (rear or not veh.has_anti_dive_data):
+            continue
+        if k == "anti_lift_pct" and not (rear and veh.has_anti_dive_data):
+            continue
+        if k == "anti_squat_pct" and not (rear and veh.has_anti_squat_data):
             continue
         if k in _DAMPER_KEYS and not design.has_damper:
             continue
@@ -265,6 +279,19 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
         bad = o.not_(abs(vC[2]) > 0.0)
         out["anti_dive_pct"] = o.where(bad, nan, 100.0 * veh.front_brake_fraction * veh.wheelbase / veh.cg_height * tan)
         flags = flags + o.where(bad, R_ANTI_DIVE, 0)
+    if "anti_squat_pct" in keys:  # the drive force acts at the wheel centre (inboard drive)
+        veh = d.vehicle
+        vW = V.add(vL, V.cross(w, V.sub(W, L)))
+        bad = o.not_(abs(vW[2]) > 0.0)
+        out["anti_squat_pct"] = o.where(bad, nan, -100.0 * veh.rear_drive_fraction * veh.wheelbase / veh.cg_height
+                                        * o.div(vW[0], vW[2], nan))
+        flags = flags + o.where(bad, R_ANTI_SQUAT, 0)
+    if "anti_lift_pct" in keys:  # the brake force acts at the contact patch (outboard brakes)
+        veh = d.vehicle
+        bad = o.not_(abs(vC[2]) > 0.0)
+        out["anti_lift_pct"] = o.where(bad, nan, -100.0 * (1.0 - veh.front_brake_fraction) * veh.wheelbase
+                                       / veh.cg_height * o.div(vC[0], vC[2], nan))
+        flags = flags + o.where(bad, R_ANTI_LIFT, 0)
     out["track_change_mm"] = (C[1] - m.C0[1]) * side
     out["wheelbase_change_mm"] = W[0] - m.W0[0]
     # rates: da/d travel = w x a
@@ -308,6 +335,40 @@ def compute(pose: CornerPose) -> Metrics:
     flags = np.where(ok, flags | np.where(code == STATUS_SINGULAR, R_RATES, 0), 0)
     values = {k: np.where(ok, v, np.nan) for k, v in values.items()}
     return Metrics(values, flags, code)
+
+
+def contact_rates(pose: CornerPose) -> dict[str, Array]:
+    """The contact patch's rates per mm of travel (fixed rack), for axle analyses.
+
+    Returns
+    -------
+    dict
+        ``"contact_patch"``: d C / d travel ``S + (3,)`` of the contact patch C = W + r d
+        (the geometric point, which slides round the tyre as the wheel cambers);
+        ``"contact_point"``: ``S + (3,)``, the velocity per mm of travel of the
+        upright-fixed point at C (the one whose front-view normal gives the kinematic
+        roll centre).  NaN where the pose did not assemble or is at a toggle.
+    """
+    k = pose._k
+    o = V.ARRAY if pose.shape != () else V.SCALAR
+    with np.errstate(divide="ignore", invalid="ignore"):
+        L, W, C, a, w, vL = k["L"], k["W"], k["C"], k["a"], k["w"], k["vL"]
+        vC = V.add(vL, V.cross(w, V.sub(C, L)))
+        vW = V.add(vL, V.cross(w, V.sub(W, L)))
+        # C = W + r d, d = q / |q|, q = a_z a - z: dq = da_z a + a_z da, da = w x a
+        da = V.cross(w, a)
+        q = (a[2] * a[0], a[2] * a[1], a[2] * a[2] - 1.0)
+        dq = V.axpy(da[2], a, V.scale(a[2], da))
+        qn = V.norm(o, q)
+        dn = V.scale(1.0 / qn, q)
+        dd = V.scale(1.0 / qn, V.axpy(-V.dot(dn, dq), dn, dq))
+        dC = V.axpy(model(pose.design).radius, dd, vW)
+    ok = np.asarray(pose.ok)
+    out = {}
+    for name, v in (("contact_patch", dC), ("contact_point", vC)):
+        arr = np.stack([np.broadcast_to(np.asarray(c, dtype=np.float64), pose.shape) for c in v], axis=-1)
+        out[name] = np.where(ok[..., None], arr, np.nan)
+    return out
 
 
 def design_metrics(design: Design) -> Metrics:

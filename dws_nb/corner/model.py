@@ -88,6 +88,7 @@ class _Model:
     s_u: float  # the design's root of the upper loop
     l_ul: float  # |uca_outer - lca_outer|
     tie_inner: V.Vec
+    rack_gain: float  # tie_inner's y displacement per mm of rack: 1 front (rack), 0 rear (toe link)
     l_t: float  # tie rod length
     t_ax: float  # tie_outer along L->U from L
     rho_t: float  # tie_outer's distance from the axis L-U
@@ -155,6 +156,7 @@ def _prepare(d: Design) -> _Model:
                 c_l=_t(c_l), e1_l=_t(e1_l), e2_l=_t(e2_l), k_l=_t(k_l), r_l=r_l,
                 c_u=_t(c_u), e1_u=_t(e1_u), e2_u=_t(e2_u), k_u=_t(k_u), r_u=r_u, s_u=math.copysign(1.0, s_u),
                 l_ul=float(np.linalg.norm(U0 - L0)), tie_inner=_t(d.tie_inner),
+                rack_gain=0.0 if d.is_rear else 1.0,
                 l_t=float(np.linalg.norm(T0 - d.tie_inner)), t_ax=t_ax, rho_t=rho_t, s_t=math.copysign(1.0, s_t),
                 local=local, damper=None, damper_chassis=None if not d.has_damper else _t(d.damper_chassis),
                 radius=d.loaded_radius, W0=_t(d.wheel_center), C0=_t(C0))

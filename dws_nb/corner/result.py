@@ -99,7 +99,7 @@ class CornerPose(StatusMixin):
             dist(p["uca_outer"], d.uca_rear) - np.linalg.norm(d.uca_outer - d.uca_rear),
             dist(p["tie_outer"], p["tie_inner"]) - np.linalg.norm(d.tie_outer - d.tie_inner),
             p["wheel_center"][..., 2] - d.wheel_center[2] - np.asarray(self.travel_mm),
-            p["tie_inner"][..., 1] - d.tie_inner[1] - np.asarray(self.rack_mm),
+            p["tie_inner"][..., 1] - d.tie_inner[1] - np.asarray(self.rack_mm) * model(d).rack_gain,
         ]
         rigid = ["lca_outer", "uca_outer", "tie_outer", "wheel_center", "spindle_point"]
         if d.damper_outer_on == "upright":
