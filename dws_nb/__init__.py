@@ -1,7 +1,8 @@
 """dws_nb: 3D kinematics of double wishbone suspensions, after the seed paper and beyond.
 
 Subpackages, one per model: :mod:`dws_nb.paper` (the seed paper's model and its exact
-solver) and :mod:`dws_nb.corner` (a hardpoint corner in mm).  Shared numerics below
+solver), :mod:`dws_nb.corner` (a hardpoint corner in mm) and :mod:`dws_nb.axle` (two
+corners: heave, roll, steering).  Shared numerics below
 them: :mod:`dws_nb.geometry`, ``_ops``, ``_status``.  On top: :mod:`dws_nb.cli` and the
 app in :mod:`dws_nb.ui` (the only package that imports the widget libraries).
 """
@@ -13,7 +14,10 @@ from .corner.from_paper import design_from_paper
 from .corner.solve import solve as solve_corner
 from .corner.metrics import design_metrics
 from .corner.sweep import sweep
+from .axle.model import Axle, load_axle, load_axle_preset
+from .axle.sweep import axle_sweep
+from .axle.model import axle  # last: the function ``dws_nb.axle`` (the subpackage stays importable by name)
 
 __all__ = ["solve_paper", "sweep_paper", "track_paper", "__version__",
            "Design", "Vehicle", "load_design", "save_design", "load_preset", "mirror", "design_from_paper",
-           "solve_corner", "design_metrics", "sweep"]
+           "solve_corner", "design_metrics", "sweep", "Axle", "axle", "load_axle", "load_axle_preset", "axle_sweep"]

@@ -26,6 +26,8 @@ from .corner import metrics as hp_metrics
 from .corner.from_paper import steering_axis_from_paper
 from .corner.sweep import json_number as _num
 from .corner.sweep import sweep as sweep_design
+from .axle import model as axle_model
+from .axle.sweep import axle_sweep
 
 NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
 #: The most rows one sweep may have.
@@ -192,6 +194,15 @@ def _parser() -> argparse.ArgumentParser:
     m = sub.add_parser("metrics", help="every output of CONVENTIONS.md at a design's design position")
     _design_source(m.add_mutually_exclusive_group(required=True))
     m.add_argument("--format", choices=("json", "table"), default="table")
+    a = sub.add_parser("axle", help="sweep an axle (two corners) over heave, roll and rack: every output per side "
+                                    "and the axle's (Ackermann, turning radius, roll centre, roll camber)")
+    axle_source = a.add_mutually_exclusive_group(required=True)
+    axle_source.add_argument("--axle", metavar="FILE", help="an axle file (JSON, see CONVENTIONS.md)")
+    axle_source.add_argument("--preset", metavar="NAME", help="a shipped axle: " + ", ".join(axle_model.AXLE_PRESETS))
+    a.add_argument("--heave", metavar="START:STOP:STEP", help="mean wheel travel (mm, + = bump), default 0")
+    a.add_argument("--roll", metavar="START:STOP:STEP", help="body roll (deg, + = left side up), default 0")
+    a.add_argument("--rack", metavar="START:STOP:STEP", help="rack travel (mm, + = towards +y), default 0")
+    a.add_argument("--format", choices=("csv", "json"), default="csv")
     v = sub.add_parser("serve", help="serve the DWS Explorer with Voila and print its address")
     v.add_argument("--port", type=int, default=8866)
     v.add_argument("--host", default="127.0.0.1")
@@ -269,9 +280,27 @@ def metrics_text(args) -> str:
     return "\n".join(lines)
 
 
+def axle_text(args) -> str:
+    """``dws-nb axle``: the axle sweep (rack-major, then roll, then heave) as CSV or JSON."""
+    if args.preset is not None:
+        ax = axle_model.load_axle_preset(args.preset)
+    else:
+        try:
+            ax = axle_model.load_axle(args.axle)
+        except OSError as exc:
+            raise UsageError(f"cannot read axle file {args.axle!r}: {exc.strerror or exc}") from None
+    values = [parse_range(v, f"--{n}") if v is not None else np.zeros(1)
+              for v, n in ((args.heave, "heave"), (args.roll, "roll"), (args.rack, "rack"))]
+    rows = math.prod(v.size for v in values)
+    if rows > MAX_SWEEP_ROWS:
+        raise UsageError(f"--heave x --roll x --rack gives {rows} rows; at most {MAX_SWEEP_ROWS} are allowed")
+    table = axle_sweep(ax, *values)
+    return table.to_json() if args.format == "json" else table.to_csv()
+
+
 #: Options whose value may start with "-" (a negative START), which argparse would
 #: otherwise take for an option.
-RANGE_OPTIONS = ("--beta", "--travel", "--rack")
+RANGE_OPTIONS = ("--beta", "--travel", "--rack", "--heave", "--roll")
 
 
 def _join_range_values(argv: Sequence[str]) -> list[str]:
@@ -297,6 +326,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 text = solve_table(result, args.all, args.outside)
         elif args.command == "metrics":
             text = metrics_text(args)
+        elif args.command == "axle":
+            text = axle_text(args)
         elif not args.paper:
             text = hardpoint_sweep_text(args)
         else:

@@ -39,6 +39,8 @@ import numpy as np
 
 from ..corner import design as D
 from ..corner.design import Design, Vehicle
+from ..corner.metrics import design_metrics
+from ..corner.solve import solve
 
 __all__ = ["Axle", "axle", "axle_from_dict", "axle_from_json", "load_axle", "load_axle_preset", "axle_to_dict",
            "AXLE_PRESETS", "AXLE_VEHICLE_KEYS"]
@@ -116,9 +118,12 @@ class Axle:
     @cached_property
     def design_contact_patches(self) -> np.ndarray:
         """``(2, 3)`` mm: the left and the right contact patch at the design position."""
-        from ..corner.solve import solve  # the design is valid, so these assemble
-
         return np.array([solve(d).contact_patch for d in self.corners])
+
+    @cached_property
+    def design_toe_deg(self) -> tuple[float, float]:
+        """The left and the right wheel's toe at the design position (deg), straight ahead."""
+        return tuple(float(design_metrics(d)["toe_deg"]) for d in self.corners)
 
     @property
     def track_mm(self) -> float:
