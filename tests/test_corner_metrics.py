@@ -173,7 +173,8 @@ def test_outputs_absent_without_their_data():
     assert "anti_dive_pct" not in keys and "damper_length_mm" not in keys and "wheel_rate_n_per_mm" not in keys
     assert set(dws_nb.design_metrics(paper)) == set(keys)
     fs = dws_nb.load_preset("fs_front")
-    assert M.output_keys(fs) == M.OUTPUT_KEYS  # the CONVENTIONS table, in its order
+    rear_only = ("anti_squat_pct", "anti_lift_pct")
+    assert M.output_keys(fs) == tuple(k for k in M.OUTPUT_KEYS if k not in rear_only)  # CONVENTIONS' order
     no_spring = dataclasses.replace(fs, vehicle=D.Vehicle(wheelbase=1550.0, cg_height=300.0, front_brake_fraction=0.6))
     assert "wheel_rate_n_per_mm" not in M.output_keys(no_spring) and "motion_ratio" in M.output_keys(no_spring)
 
@@ -309,3 +310,114 @@ def test_steering_axis_helper():
     assert right["kpi_deg"] == pytest.approx(7.594643368591445)
     with pytest.raises(ValueError, match=r"must have shape \(\.\.\., 3\)"):
         M.steering_axis([1.0, 2.0], [1.0, 2.0, 3.0])
+
+
+# ---- rear corners: a toe link fixed to the chassis, anti-squat and anti-lift -------------------
+
+
+def _rear():
+    """The shipped FS rear corner (rear-left, vehicle data: RWD, front brake fraction 0.65)."""
+    return dws_nb.load_axle_preset("fs_rear_axle").left
+
+
+def _upright_point_velocity(d, p0, travel, step=1e-3):
+    """Central-difference velocity per mm of travel of the upright-fixed point that is at
+    ``p0`` at the design position, from the exact solver's lca_outer, uca_outer, tie_outer."""
+    def frame(pts):
+        L, U, T = (pts[n] for n in ("lca_outer", "uca_outer", "tie_outer"))
+        e = (U - L) / np.linalg.norm(U - L)
+        g = T - L - np.dot(T - L, e) * e
+        g /= np.linalg.norm(g)
+        return L, np.array([e, g, np.cross(e, g)])
+    L0, F0 = frame({n: getattr(d, n) for n in ("lca_outer", "uca_outer", "tie_outer")})
+    local = F0 @ (np.asarray(p0) - L0)
+    at = []
+    for t in (travel - step, travel + step):
+        L, F = frame(S.solve(d, t).points)
+        at.append(L + F.T @ local)
+    return (at[1] - at[0]) / (2 * step)
+
+
+def test_a_rear_corners_toe_link_does_not_move_with_the_rack():
+    d = _rear()
+    assert d.is_rear and d.axle == "rear" and not dws_nb.load_preset("fs_front").is_rear
+    t = np.linspace(-30.0, 30.0, 7)
+    p0, p1 = S.solve(d, t, 0.0), S.solve(d, t, 25.0)
+    assert np.all(p1.ok) and np.nanmax(p1.residual_mm) < 1e-9
+    for name, v in p0.points.items():
+        np.testing.assert_array_equal(p1.points[name], v, err_msg=name)
+    assert np.all(p1.points["tie_inner"] == d.tie_inner)
+    front = dws_nb.load_preset("fs_front")
+    assert S.solve(front, 0.0, 5.0).points["tie_inner"][1] == pytest.approx(front.tie_inner[1] + 5.0, abs=1e-12)
+
+
+def test_mirror_keeps_a_rear_corner_rear():
+    d = _rear()
+    r = D.mirror(d)
+    assert r.corner == "rear-right" and D.mirror(r).corner == "rear-left"
+    assert dws_nb.design_metrics(r)["anti_squat_pct"] == pytest.approx(dws_nb.design_metrics(d)["anti_squat_pct"],
+                                                                        abs=1e-9)
+
+
+def test_rear_outputs_are_present_only_with_their_data():
+    d = _rear()
+    keys = M.output_keys(d)
+    assert "anti_squat_pct" in keys and "anti_lift_pct" in keys and "anti_dive_pct" not in keys
+    assert "anti_squat_pct" not in M.output_keys(dws_nb.load_preset("fs_front"))
+    no_drive = dataclasses.replace(d, vehicle=D.Vehicle(wheelbase=1550.0, cg_height=300.0, front_brake_fraction=0.6))
+    assert "anti_squat_pct" not in M.output_keys(no_drive) and "anti_lift_pct" in M.output_keys(no_drive)
+    assert "anti_lift_pct" not in M.output_keys(dataclasses.replace(d, vehicle=D.Vehicle()))
+    with pytest.raises(ValueError, match="vehicle.rear_drive_fraction: must be between 0 and 1"):
+        D.Vehicle(rear_drive_fraction=-0.1)
+
+
+@pytest.mark.parametrize("travel", [0.0, 17.0, -22.0])
+def test_anti_squat_and_anti_lift_against_central_differences(travel):
+    """Milliken: anti-squat (chassis-mounted differential) from the wheel centre's side-view
+    path, anti-lift (outboard brakes) from the upright-fixed point at the contact patch;
+    + = the wheel moves rearward in bump (the side-view IC ahead of and above the point)."""
+    d = _rear()
+    v = d.vehicle
+    pose = S.solve(d, travel)
+    m = M.compute(pose)
+    vW = _upright_point_velocity(d, S.solve(d, 0.0).points["wheel_center"], travel) if travel == 0.0 else None
+    if travel == 0.0:  # the wheel centre at design is the upright-fixed point W
+        assert m["anti_squat_pct"] == pytest.approx(-100.0 * v.rear_drive_fraction * v.wheelbase / v.cg_height
+                                                    * vW[0] / vW[2], abs=1e-6)
+    C0 = S.solve(d, 0.0).contact_patch
+    vC = _upright_point_velocity(d, C0, 0.0)
+    m0 = dws_nb.design_metrics(d)
+    assert m0["anti_lift_pct"] == pytest.approx(-100.0 * (1.0 - v.front_brake_fraction) * v.wheelbase / v.cg_height
+                                                * vC[0] / vC[2], abs=1e-6)
+    assert m0["anti_squat_pct"] > 0.0 and m0["anti_lift_pct"] > 0.0  # the FS rear: IC ahead of and above W
+    assert math.isfinite(m["anti_squat_pct"]) and math.isfinite(m["anti_lift_pct"])
+
+
+def test_ic_on_the_milliken_line_gives_100_percent_anti_squat():
+    """The side-view IC on the line from the wheel centre rising as cg_height / wheelbase (the
+    line to the point at cg height above the front axle, heights taken from the wheel
+    centre): 100 % anti-squat for rear-wheel drive with a chassis-mounted differential."""
+    d = _rear()
+    W = d.wheel_center
+    m = dws_nb.design_metrics(d)
+    vW = _upright_point_velocity(d, W, 0.0)  # the side-view IC lies on W's side-view velocity normal
+    slope = -vW[0] / vW[2]
+    assert (m["svic_z_mm"] - W[2]) / (m["svic_x_mm"] - W[0]) == pytest.approx(slope, rel=1e-6)
+    wheelbase = 1550.0
+    e = dataclasses.replace(d, vehicle=D.Vehicle(wheelbase=wheelbase, cg_height=wheelbase * slope,
+                                                 front_brake_fraction=0.6, rear_drive_fraction=1.0))
+    assert dws_nb.design_metrics(e)["anti_squat_pct"] == pytest.approx(100.0, abs=1e-5)
+    half = dataclasses.replace(e, vehicle=dataclasses.replace(e.vehicle, rear_drive_fraction=0.5))
+    assert dws_nb.design_metrics(half)["anti_squat_pct"] == pytest.approx(50.0, abs=1e-5)
+
+
+def test_contact_rates_against_central_differences():
+    d = dws_nb.load_preset("car_sla_front")
+    t, r, h = np.array([-60.0, 0.0, 45.0]), np.array([20.0, 0.0, -35.0]), 1e-4
+    rates = M.contact_rates(S.solve(d, t, r))
+    fd = (S.solve(d, t + h, r).contact_patch - S.solve(d, t - h, r).contact_patch) / (2 * h)
+    np.testing.assert_allclose(rates["contact_patch"], fd, atol=1e-8)
+    C = S.solve(d, 0.0).contact_patch
+    np.testing.assert_allclose(rates["contact_point"][1], _upright_point_velocity(d, C, 0.0), atol=1e-8)
+    scalar = M.contact_rates(S.solve(d, 45.0, -35.0))
+    np.testing.assert_allclose(scalar["contact_patch"], rates["contact_patch"][2], atol=1e-12)
