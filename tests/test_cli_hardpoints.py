@@ -40,7 +40,7 @@ def test_sweep_travel_by_rack_grid_json(capsys):
     assert len(rows) == 15
     assert [r["rack_mm"] for r in rows[:5]] == [-20.0] * 5
     assert [r["travel_mm"] for r in rows[:5]] == [-80, -40, 0, 40, 80]
-    assert set(rows[0]) >= {"travel_mm", "rack_mm", "status", *M.OUTPUT_KEYS, "message"}
+    assert set(rows[0]) >= {"travel_mm", "rack_mm", "status", *M.output_keys(dws_nb.load_preset("car_sla_front")), "message"}
     assert rows[7]["travel_mm"] == 0.0 and rows[7]["rack_mm"] == 0.0
     assert rows[7]["toe_deg"] == pytest.approx(0.0, abs=1e-12)
 
@@ -73,7 +73,7 @@ def test_metrics_json_and_table(capsys):
     data = json.loads(out)
     assert data["design"] == "Passenger car SLA front (example)" and data["status"] == "ok"
     ref = dws_nb.design_metrics(dws_nb.load_preset("car_sla_front"))
-    for k in M.OUTPUT_KEYS:
+    for k in M.output_keys(dws_nb.load_preset("car_sla_front")):
         assert data[k] == pytest.approx(ref[k], abs=1e-12), k
     code, out, _ = run(capsys, "metrics", "--preset", "paper_baseline")
     assert code == 0

@@ -45,11 +45,11 @@ __all__ = ["AxlePose", "solve_axle", "PLANE_TOL_MM", "MAX_ROLL_STEPS"]
 #: within half of it of the ground plane through their midpoint.
 PLANE_TOL_MM = 1e-9
 #: Newton steps (each a corner solve per side) before a roll is reported out of reach;
-#: from the reference pose 3 or 4 suffice, halvings near the end of travel take more.
-MAX_ROLL_STEPS = 40
-#: A roll Newton step that leaves the assembled range is halved at most this many times
-#: in a row.
-MAX_HALVINGS = 30
+#: from the reference pose 3 or 4 suffice.
+MAX_ROLL_STEPS = 20
+#: Newton steps that leave the assembled range are halved, at most this many times per
+#: row in all (a 1/4096 step): a row still short of the plane then is out of reach.
+MAX_HALVINGS = 12
 #: The most axle poses one call may solve.
 MAX_POSES = 5_000_000
 
@@ -182,7 +182,6 @@ def solve_axle(ax: Axle, heave_mm: ArrayLike = 0.0, roll_deg: ArrayLike = 0.0, r
                 halvings[retry] += 1
                 step[retry] *= 0.5
             todo &= fine
-            halvings[todo] = 0
             t_left = np.where(todo, trial, t_left)
             pl, pr = ql, qr
             d = pl.contact_patch - pr.contact_patch
