@@ -16,7 +16,7 @@ from .corner.metrics import design_metrics
 from .corner.sweep import sweep
 from .axle.model import Axle, load_axle, load_axle_preset
 from .axle.sweep import axle_sweep
-from .axle.model import axle  # last: the function ``dws_nb.axle`` (the subpackage stays importable by name)
+from . import axle  # the subpackage, callable: dws_nb.axle(left, right=None, ...) makes an Axle
 
 __all__ = ["solve_paper", "sweep_paper", "track_paper", "__version__",
            "Design", "Vehicle", "load_design", "save_design", "load_preset", "mirror", "design_from_paper",

@@ -16,7 +16,8 @@ the ground moves (the corner's convention).
    mean travel stays ``heave_mm``.  The two travels solve ``t_L + t_R = 2 heave`` and
    ``n . (C_L(t_L) - C_R(t_R)) = 0`` (both contact patches on one plane of normal n),
    exactly, not small-angle: a Newton iteration on ``t_L`` with the analytic rate
-   ``n . (dC_L/dt + dC_R/dt)`` (:func:`dws_nb.corner.metrics.contact_rates`), each
+   ``n . (dC_L/dt + dC_R/dt)`` (:func:`dws_nb.corner.metrics.contact_rates`), from the
+   second step on to the root of the cubic Hermite through the last two iterates, each
    evaluation the corner solver's exact travel solve, to :data:`PLANE_TOL_MM`.  A step
    that leaves the assembled range is halved; a roll the wheels cannot reach is reported
    infeasible with the reason.
@@ -50,6 +51,11 @@ MAX_ROLL_STEPS = 20
 #: Newton steps that leave the assembled range are halved, at most this many times per
 #: row in all (a 1/4096 step): a row still short of the plane then is out of reach.
 MAX_HALVINGS = 12
+#: From the second roll step on, the step goes to the root of the cubic Hermite through
+#: the last two iterates (values and rates), found by this many Newton steps on the cubic,
+#: and is kept only if it differs from Newton's by at most this fraction of it.
+HERMITE_ITERATIONS = 3
+HERMITE_TRUST = 0.5
 #: The most axle poses one call may solve.
 MAX_POSES = 5_000_000
 
@@ -125,6 +131,27 @@ def _yz_dot(n: Array, a: Array) -> Array:
     return n[:, 1] * a[:, 1] + n[:, 2] * a[:, 2]
 
 
+def _hermite_step(t1: Array, g1: Array, d1: Array, t0: Array, g0: Array, d0: Array) -> Array:
+    """The step from ``t1`` to the root near it of the cubic through (t0, g0, g0') and
+    (t1, g1, g1'), the values and rates at the last two iterates: far more accurate than
+    Newton's after a long step (its error goes as the fourth derivative times
+    (t1 - t0)^2 (t - t1)^2).  Newton's step wherever the cubic's root is not within
+    :data:`HERMITE_TRUST` of it."""
+    newton = -g1 / d1
+    u = t0 - t1
+    ok = np.abs(u) > 0.0
+    u = np.where(ok, u, 1.0)
+    a = (g0 - g1 - d1 * u) / (u * u)
+    b = (d0 - d1) / u
+    c3 = (b - 2.0 * a) / u
+    c2 = 3.0 * a - b
+    x = newton
+    for _ in range(HERMITE_ITERATIONS):
+        x = x - (g1 + x * (d1 + x * (c2 + x * c3))) / (d1 + x * (2.0 * c2 + 3.0 * x * c3))
+    good = ok & np.isfinite(x) & (np.abs(x - newton) <= HERMITE_TRUST * np.abs(newton))
+    return np.where(good, x, newton)
+
+
 def solve_axle(ax: Axle, heave_mm: ArrayLike = 0.0, roll_deg: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) -> AxlePose:
     """Solve both corners of ``ax`` at heave, roll and rack (see the module docstring).
 
@@ -163,12 +190,15 @@ def solve_axle(ax: Axle, heave_mm: ArrayLike = 0.0, roll_deg: ArrayLike = 0.0, r
         halvings = np.zeros(h.shape, dtype=np.int64)
         g = _yz_dot(n_vec, d)
         todo = ok_ref & ~(np.abs(g) <= PLANE_TOL_MM)
+        prev = None
         for _ in range(MAX_ROLL_STEPS):
             if not todo.any():
                 break
             rl, rr = contact_rates(pl)["contact_patch"], contact_rates(pr)["contact_patch"]
             gp = _yz_dot(n_vec, rl) + _yz_dot(n_vec, rr)
-            step = np.where(todo, -g / gp, 0.0)
+            step = -g / gp if prev is None else _hermite_step(t_left, g, gp, *prev)
+            prev = (t_left.copy(), g.copy(), gp)
+            step = np.where(todo, step, 0.0)
             bad = todo & ~np.isfinite(step)  # a toggle: no rate to step with
             todo &= ~bad
             step[bad] = 0.0
