@@ -6,7 +6,8 @@ import sys
 CORE = ["dws_nb", "dws_nb.geometry", "dws_nb.paper", "dws_nb.paper.model", "dws_nb.paper.kernel",
         "dws_nb.paper.result", "dws_nb.paper.solve", "dws_nb.corner.design", "dws_nb.corner.model",
         "dws_nb.corner.kinematics", "dws_nb.corner.solve", "dws_nb.corner.result", "dws_nb.corner.metrics",
-        "dws_nb.corner.sweep", "dws_nb.corner.from_paper", "dws_nb.cli", "dws_nb.exercises"]
+        "dws_nb.corner.sweep", "dws_nb.corner.from_paper", "dws_nb.cli", "dws_nb.exercises",
+        "dws_nb.axle", "dws_nb.axle.model", "dws_nb.axle.solve", "dws_nb.axle.metrics", "dws_nb.axle.sweep"]
 
 
 def test_core_imports_no_ui_libraries():
@@ -90,7 +91,9 @@ def test_no_import_cycles_between_modules():
 def test_the_core_packages_sit_below_the_app_and_the_cli():
     graph = _module_imports()
     for m, deps in graph.items():
-        if m.startswith(("dws_nb.paper", "dws_nb.corner", "dws_nb.geometry")):
+        if m.startswith(("dws_nb.paper", "dws_nb.corner", "dws_nb.axle", "dws_nb.geometry")):
             assert not {d for d in deps if d.startswith(("dws_nb.ui", "dws_nb.cli", "dws_nb.exercises"))}, m
         if m.startswith("dws_nb.paper"):
             assert not {d for d in deps if d.startswith("dws_nb.corner")}, f"{m}: the paper model needs no corner"
+        if m.startswith("dws_nb.corner"):
+            assert not {d for d in deps if d.startswith("dws_nb.axle")}, f"{m}: a corner needs no axle"

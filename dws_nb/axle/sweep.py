@@ -42,6 +42,11 @@ class AxleTable(SweepTable):
     def n_rows(self) -> int:
         return int(self._columns["heave_mm"].shape[0])
 
+    @property
+    def poses(self) -> list[AxlePose]:
+        """The solved :class:`~dws_nb.axle.solve.AxlePose` of each block of rows, in order."""
+        return [pose for pose, _ in self._blocks]
+
     def __repr__(self) -> str:
         return f"AxleTable({self.axle.name!r}, {self.n_rows} rows, {len(self)} columns)"
 

@@ -1,0 +1,351 @@
+"""Axle mode: both corners and the body, heave, roll and rack sliders (with play), the
+rolled ground, the axle's roll centre, readouts and curves.
+
+One controller, :meth:`AxleExplorer.update`: (axle, heave, roll, rack) ->
+:func:`dws_nb.axle.sweep.axle_sweep` (one row) -> scene, readout, status; the curves
+(Ackermann over rack; roll-centre migration and camber to the ground over roll) are one
+sweep each, recomputed only when what they depend on changes.  The chassis is held still
+and the ground rolls, as in the core (CONVENTIONS.md, "Axle motions").
+
+The scene is drawn here with a small helper of its own, in the line-segment style of
+:mod:`dws_nb.ui.scene` (one ``LineSegments2`` for every link, wheel, the ground grid and
+the roll-centre lines; one ``Points`` for the joints): no object sets an Euler
+``rotation`` (pythreejs issue 413), the camera is placed by a quaternion.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import traceback
+
+import bqplot as bq
+import ipywidgets as w
+import numpy as np
+import pythreejs as three
+
+from ..axle import metrics as XM
+from ..axle.model import AXLE_PRESETS, load_axle_preset
+from ..axle.solve import solve_axle
+from ..axle.sweep import axle_sweep
+from .controls import status_html
+from .scene import BLACK, GREEN, GREY, LIGHT, ORANGE, PURPLE, RED, look_at_quaternion, wheel_circle
+
+#: Slider ranges and steps (mm, deg).
+HEAVE_RANGE_MM = (-40.0, 40.0)
+ROLL_RANGE_DEG = (-4.0, 4.0)
+RACK_RANGE_MM = (-40.0, 40.0)
+STEPS = {"heave_mm": 0.5, "roll_deg": 0.05, "rack_mm": 0.5}
+#: Milliseconds between the frames of a play control.
+PLAY_INTERVAL_MS = 80
+#: Points of each curve.
+CURVE_POINTS = 41
+#: Scene units per mm, and the segments of a wheel circle.
+SCALE = 1.0 / 400.0
+WHEEL_SEGMENTS = 36
+#: The ground grid: lines along x and across the track, half-length beyond the wheels (mm).
+GROUND_LINES = 9
+GROUND_MARGIN_MM = 300.0
+GROUND_HALF_LENGTH_MM = 600.0
+#: Camera directions of the view buttons (ISO axes), and the camera's distance (scene units).
+VIEWS = {"front": (1.0, 0.0, 0.0), "rear": (-1.0, 0.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.4, 0.9, 0.7)}
+CAMERA_DISTANCE = 8.0
+
+_CORNER_LINKS = (
+    ("uca_front", "uca_outer", RED), ("uca_rear", "uca_outer", RED),
+    ("lca_front", "lca_outer", PURPLE), ("lca_rear", "lca_outer", PURPLE),
+    ("lca_outer", "uca_outer", GREEN), ("lca_outer", "tie_outer", GREEN), ("uca_outer", "tie_outer", GREEN),
+    ("lca_outer", "wheel_center", GREEN), ("uca_outer", "wheel_center", GREEN),
+    ("tie_inner", "tie_outer", BLACK),
+)
+#: The body: the chassis frame through both corners' inner pivots.
+_BODY_LINKS = (("uca_front", "uca_front"), ("uca_rear", "uca_rear"), ("lca_front", "lca_front"),
+               ("lca_rear", "lca_rear"), ("tie_inner", "tie_inner"))
+_BODY_SIDE_LINKS = (("uca_front", "lca_front"), ("uca_rear", "lca_rear"), ("uca_front", "uca_rear"),
+                    ("lca_front", "lca_rear"))
+_JOINTS = (("uca_front", RED), ("uca_rear", RED), ("uca_outer", RED), ("lca_front", PURPLE), ("lca_rear", PURPLE),
+           ("lca_outer", PURPLE), ("tie_inner", BLACK), ("tie_outer", BLACK), ("wheel_center", GREY))
+#: Readout rows: (column, label).
+READOUT = (("travel_mm_left", "travel left"), ("travel_mm_right", "travel right"), ("body_roll_deg", "body roll"),
+           ("steer_deg_left", "steer left"), ("steer_deg_right", "steer right"), ("ackermann_pct", "Ackermann"),
+           ("ackermann_outer_pct", "Ackermann (outer)"), ("turning_radius_mm", "turning radius"),
+           ("roll_center_y_mm", "roll centre y"), ("roll_center_z_mm", "roll centre z"),
+           ("roll_center_height_mm", "roll centre height"), ("camber_ground_deg_left", "camber to ground L"),
+           ("camber_ground_deg_right", "camber to ground R"), ("roll_camber_deg_per_deg_left", "roll camber L"),
+           ("roll_camber_deg_per_deg_right", "roll camber R"), ("roll_steer_deg_per_deg_left", "roll steer L"),
+           ("roll_steer_deg_per_deg_right", "roll steer R"), ("track_change_mm", "track change"),
+           ("anti_dive_pct_left", "anti-dive"), ("anti_squat_pct_left", "anti-squat"),
+           ("anti_lift_pct_left", "anti-lift"))
+
+
+def _fmt(v: float) -> str:
+    return "—" if not math.isfinite(v) else f"{v:.4g}" if abs(v) < 1e4 else f"{v:.0f}"
+
+
+def readout_html(table, row: int = 0) -> str:
+    """The readout: the axle outputs of one table row, key, value, unit; the sign rule as
+    each row's tooltip."""
+    rows = []
+    for key, label in READOUT:
+        if key not in table:
+            continue
+        v = float(table[key][row])
+        base = key.removesuffix("_left") if key.startswith("anti_") else key
+        unit = XM.UNITS.get(key, "%")
+        tip = html.escape(XM.HELP.get(key, f"{base}: the corners' (CONVENTIONS.md), left side"), quote=True)
+        rows.append(f"<tr title='{tip}'><td>{label}</td><td class='dws-{key}' style='text-align:right'>{_fmt(v)}</td>"
+                    f"<td>{html.escape(unit)}</td></tr>")
+    return ("<div style='font-family:monospace;font-size:12px'><table class='dws-axle-outputs'>"
+            "<tr><th>output</th><th>value</th><th>unit</th></tr>" + "".join(rows) + "</table></div>")
+
+
+def _segments(pose, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Segments ``(n, 2, 3)`` (mm) of the drawing of row ``i`` and their colours ``(n, 2, 3)``."""
+    sides = (pose.left.points, pose.right.points)
+    segs, cols = [], []
+    for pts in sides:
+        for a, b, c in _CORNER_LINKS:
+            segs.append((pts[a][i], pts[b][i]))
+            cols.append(c)
+    for a, b in _BODY_LINKS:
+        segs.append((sides[0][a][i], sides[1][b][i]))
+        cols.append(GREY)
+    for pts in sides:
+        for a, b in _BODY_SIDE_LINKS:
+            segs.append((pts[a][i], pts[b][i]))
+            cols.append(GREY)
+    radius = [d.loaded_radius for d in pose.axle.corners]
+    for corner, r in zip((pose.left, pose.right), radius):
+        ring = wheel_circle(corner.points["wheel_center"][i], corner.spin_axis[i], r, WHEEL_SEGMENTS)
+        segs.extend(ring)
+        cols.extend([LIGHT] * WHEEL_SEGMENTS)
+    segs.extend(_ground(pose, i))
+    cols.extend([LIGHT] * (2 * GROUND_LINES))
+    return np.asarray(segs, dtype=float), np.repeat(np.asarray(cols, dtype=np.float32)[:, None, :], 2, axis=1)
+
+
+def _ground(pose, i: int) -> list:
+    """The rolled ground plane as a grid of segments through the contact patches' midpoint."""
+    cl, cr = pose.left.contact_patch[i], pose.right.contact_patch[i]
+    mid = 0.5 * (cl + cr)
+    psi = float(pose.body_roll_rad[i])
+    across = np.array([0.0, math.cos(psi), -math.sin(psi)])  # in the ground plane, towards +y
+    along = np.array([1.0, 0.0, 0.0])
+    half = 0.5 * float(np.linalg.norm(cl - cr)) + GROUND_MARGIN_MM
+    out = []
+    for s in np.linspace(-1.0, 1.0, GROUND_LINES):
+        out.append((mid + s * half * across - GROUND_HALF_LENGTH_MM * along,
+                    mid + s * half * across + GROUND_HALF_LENGTH_MM * along))
+        out.append((mid + s * GROUND_HALF_LENGTH_MM * along - half * across,
+                    mid + s * GROUND_HALF_LENGTH_MM * along + half * across))
+    return out
+
+
+def _rc_segments(pose, i: int, rc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two contact-patch normals to the roll centre ``rc`` (mm), NaN-free."""
+    if not np.all(np.isfinite(rc)):
+        rc = 0.5 * (pose.left.contact_patch[i] + pose.right.contact_patch[i])
+    segs = np.array([(pose.left.contact_patch[i], rc), (pose.right.contact_patch[i], rc)], dtype=float)
+    return segs, np.full((2, 2, 3), ORANGE, dtype=np.float32)
+
+
+class AxleScene:
+    """The 3D view of an axle pose: built once, updated in place by :meth:`show`."""
+
+    def __init__(self, pose, rc: np.ndarray, width: int, height: int):
+        segs, cols = self._all(pose, rc)
+        self.center = np.mean(segs.reshape(-1, 3), axis=0)
+        self.links = three.LineSegmentsGeometry(positions=self._scene(segs), colors=cols)
+        self.link_mesh = three.LineSegments2(self.links, three.LineMaterial(linewidth=4, vertexColors="VertexColors"))
+        self.link_mesh.frustumCulled = False
+        self._joint_pos = three.BufferAttribute(array=self._scene(self._joints(pose, rc)))
+        colours = [c for _, c in _JOINTS] * 2 + [ORANGE]
+        self._joint_col = three.BufferAttribute(array=np.asarray(colours, dtype=np.float32))
+        self.joints = three.Points(three.BufferGeometry(attributes={"position": self._joint_pos,
+                                                                    "color": self._joint_col}),
+                                   three.PointsMaterial(size=12, sizeAttenuation=False, vertexColors="VertexColors"))
+        self.joints.frustumCulled = False
+        self.camera = three.PerspectiveCamera(fov=40, aspect=width / height, near=0.05, far=200, up=(0, 0, 1))
+        self.controls = three.OrbitControls(controlling=self.camera, target=(0.0, 0.0, 0.0))
+        self.scene = three.Scene(children=[self.link_mesh, self.joints, self.camera, three.AmbientLight(intensity=0.9)],
+                                 background="#f7f7f7")
+        self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
+                                       width=width, height=height, antialias=True)
+        self.renderer.add_class("dws-scene")
+        self.renderer.add_class("dws-scene-axle")
+        self.view("3D")
+
+    @staticmethod
+    def _all(pose, rc):
+        segs, cols = _segments(pose, 0)
+        rs, rcol = _rc_segments(pose, 0, rc)
+        return np.concatenate([segs, rs]), np.concatenate([cols, rcol])
+
+    @staticmethod
+    def _joints(pose, rc) -> np.ndarray:
+        pts = [side.points[n][0] for side in (pose.left, pose.right) for n, _ in _JOINTS]
+        c = rc if np.all(np.isfinite(rc)) else 0.5 * (pose.left.contact_patch[0] + pose.right.contact_patch[0])
+        return np.array(pts + [c], dtype=float)
+
+    def _scene(self, mm: np.ndarray) -> np.ndarray:
+        return ((mm - self.center) * SCALE).astype(np.float32)
+
+    def to_mm(self, scene_points) -> np.ndarray:
+        """Scene coordinates back to mm (for checks)."""
+        return np.asarray(scene_points, dtype=float) / SCALE + self.center
+
+    def view(self, name: str) -> None:
+        d = np.asarray(VIEWS[name], float)
+        position = CAMERA_DISTANCE * d / np.linalg.norm(d)
+        up = (1.0, 0.0, 0.0) if name == "top" else (0.0, 0.0, 1.0)
+        with self.camera.hold_sync():
+            self.camera.position = tuple(float(c) for c in position)
+            self.camera.quaternion = look_at_quaternion(position, (0.0, 0.0, 0.0), up)
+        self.controls.target = (0.0, 0.0, 0.0)
+
+    def show(self, pose, rc: np.ndarray) -> None:
+        """Move the drawing to row 0 of ``pose`` with the roll centre at ``rc`` (mm, body axes)."""
+        segs, _ = self._all(pose, rc)
+        self.links.positions = self._scene(segs)
+        self._joint_pos.array = self._scene(self._joints(pose, rc))
+
+
+def _slider(name: str, label: str, span: tuple[float, float], tip: str) -> w.FloatSlider:
+    s = w.FloatSlider(value=0.0, min=span[0], max=span[1], step=STEPS[name], description=label,
+                      continuous_update=True, tooltip=tip, readout_format=".2f",
+                      style={"description_width": "72px"}, layout=w.Layout(width="300px"))
+    s.add_class(f"dws-slider-{name}")
+    return s
+
+
+def _play(name: str, slider: w.FloatSlider) -> w.Play:
+    """A play control over the slider's steps, linked to it (frame k -> min + k step)."""
+    frames = int(round((slider.max - slider.min) / slider.step))
+    play = w.Play(value=int(round((slider.value - slider.min) / slider.step)), min=0, max=frames, step=1,
+                  interval=PLAY_INTERVAL_MS, repeat=True, description=f"play {name}",
+                  layout=w.Layout(width="120px"))
+    play.add_class(f"dws-play-{name}")
+    w.dlink((play, "value"), (slider, "value"), transform=lambda k: round(slider.min + k * slider.step, 10))
+    return play
+
+
+def _figure(xlabel: str, ylabel: str, labels: list[str], colors: list[str], cls: str, title: str):
+    xs, ys = bq.LinearScale(), bq.LinearScale()
+    lines = bq.Lines(x=np.zeros(CURVE_POINTS), y=np.zeros((len(labels), CURVE_POINTS)), scales={"x": xs, "y": ys},
+                     colors=colors, labels=labels, display_legend=True)
+    marker = bq.Lines(x=[0.0, 0.0], y=[0.0, 0.0], scales={"x": xs, "y": ys}, colors=["#555555"], line_style="dashed")
+    fig = bq.Figure(marks=[lines, marker], title=title,
+                    axes=[bq.Axis(scale=xs, label=xlabel), bq.Axis(scale=ys, side="left", label=ylabel)],
+                    fig_margin={"top": 40, "bottom": 40, "left": 55, "right": 20},
+                    layout=w.Layout(width="330px", height="260px"))
+    fig.add_class(cls)
+    return fig, lines, marker
+
+
+def _set(lines: bq.Lines, x: np.ndarray, y: np.ndarray) -> None:
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    with lines.hold_sync():
+        lines.visible = bool(np.isfinite(y).any())  # an all-NaN line is an invalid SVG path
+        lines.x = x
+        lines.y = y if lines.visible else np.zeros_like(y)
+
+
+class AxleExplorer:
+    """Axle mode: an axle preset, heave, roll and rack sliders (roll and rack with play),
+    both corners with the body on the rolled ground, the roll centre, readouts, curves."""
+
+    def __init__(self, preset: str = "fs_front_axle", width: int = 600, height: int = 440):
+        self.axle = load_axle_preset(preset)
+        self.preset = w.Dropdown(options=list(AXLE_PRESETS), value=preset, description="Axle")
+        self.heave = _slider("heave_mm", "heave mm", HEAVE_RANGE_MM, "Mean wheel travel, + = both wheels up (mm)")
+        self.roll = _slider("roll_deg", "roll deg", ROLL_RANGE_DEG,
+                            "Body roll relative to the ground, + = left side up (ISO 8855, deg)")
+        self.rack = _slider("rack_mm", "rack mm", RACK_RANGE_MM,
+                            "Rack travel, + = both tie_inner points towards +y (left) (mm)")
+        self.play_roll = _play("roll_deg", self.roll)
+        self.play_rack = _play("rack_mm", self.rack)
+        self.status = w.HTML()
+        self.status.add_class("dws-status")
+        self.readout = w.HTML()
+        self.readout.add_class("dws-readout")
+        self.view_buttons = w.ToggleButtons(options=list(VIEWS), value="3D", description="View",
+                                            style={"button_width": "56px"})
+        self.table = axle_sweep(self.axle)
+        self.scene = AxleScene(solve_axle(self.axle), self._rc(self.table), width, height)
+        self.fig_rack, self.lines_rack, self.mark_rack = _figure(
+            "rack (mm)", "%", ["ackermann_pct"], ["#1f77b4"], "dws-curves-ackermann", "Ackermann over rack")
+        self.fig_rc, self.lines_rc, self.mark_rc = _figure(
+            "roll (deg)", "mm", ["roll_center_y_mm", "roll_center_z_mm"], ["#d62728", "#444444"], "dws-curves-roll-centre",
+            "roll centre over roll")
+        self.fig_camber, self.lines_camber, self.mark_camber = _figure(
+            "roll (deg)", "deg", ["camber_ground_deg_left", "camber_ground_deg_right"], ["#2ca02c", "#9467bd"],
+            "dws-curves-roll-camber", "camber to the ground over roll")
+        self._rack_key = self._roll_key = None
+        for s in (self.heave, self.roll, self.rack):
+            s.observe(lambda _: self.update(), names="value")
+        self.preset.observe(lambda ch: self._load(ch["new"]), names="value")
+        self.view_buttons.observe(lambda ch: self.scene.view(ch["new"]), names="value")
+        self._load(preset)
+        left = w.VBox([self.preset, self.heave, w.HBox([self.roll, self.play_roll]),
+                       w.HBox([self.rack, self.play_rack]), self.readout], layout=w.Layout(width="440px"))
+        right = w.VBox([self.status, self.view_buttons, self.scene.renderer,
+                        w.HBox([self.fig_rack, self.fig_rc, self.fig_camber])])
+        self.widget = w.HBox([left, right])
+        self.widget.add_class("dws-mode-axle")
+
+    # ---- helpers --------------------------------------------------------------------
+    def _rc(self, table) -> np.ndarray:
+        """The roll centre of row 0 in body axes (mm)."""
+        z0 = float(np.mean(self.axle.design_contact_patches[:, 2]))
+        return np.array([0.0, float(table["roll_center_y_mm"][0]), float(table["roll_center_z_mm"][0]) + z0])
+
+    def _load(self, name: str) -> None:
+        self.axle = load_axle_preset(name)
+        self.rack.disabled = self.play_rack.disabled = not self.axle.steered
+        if not self.axle.steered:
+            self.rack.value = 0.0
+        self._rack_key = self._roll_key = None
+        self.update(f"Loaded axle {name} ({self.axle.position}, "
+                    f"{'steered' if self.axle.steered else 'toe links, not steered'}).")
+
+    # ---- controller -----------------------------------------------------------------
+    def update(self, note: str = "") -> None:
+        """Solve the pose, refresh scene, readout, status and curves; never raises."""
+        try:
+            h, phi, rack = float(self.heave.value), float(self.roll.value), float(self.rack.value)
+            table = axle_sweep(self.axle, h, phi, rack)
+            pose = table.poses[0]
+            ok = table["status"][0] != "infeasible"
+            if ok:
+                self.scene.show(pose, self._rc(table))
+                self.table = table
+            text = table["message"][0] if table["message"][0] else f"Assembles at heave {h:g} mm, roll {phi:g} deg, " \
+                                                                   f"rack {rack:g} mm."
+            if not ok:
+                text += " The drawing keeps the last pose that assembled."
+            self.status.value = status_html(str(table["status"][0]), " ".join(t for t in (note, text) if t))
+            self.readout.value = readout_html(table)
+            self._update_curves(h, phi, rack)
+        except Exception:  # the UI boundary: keep the app alive and say what happened
+            self.status.value = status_html("error", "internal error, the app keeps running: "
+                                             + traceback.format_exc(limit=1).strip().splitlines()[-1])
+
+    def _update_curves(self, h: float, phi: float, rack: float) -> None:
+        ax = self.axle
+        if (ax, h, phi) != self._rack_key:
+            r = np.linspace(*RACK_RANGE_MM, CURVE_POINTS)
+            t = axle_sweep(ax, h, phi, r) if ax.steered else None
+            y = t["ackermann_pct"] if t is not None and "ackermann_pct" in t else np.full(CURVE_POINTS, np.nan)
+            _set(self.lines_rack, r, y)
+            self._rack_key = (ax, h, phi)
+        if (ax, h, rack) != self._roll_key:
+            p = np.linspace(*ROLL_RANGE_DEG, CURVE_POINTS)
+            t = axle_sweep(ax, h, p, rack)
+            _set(self.lines_rc, p, [t["roll_center_y_mm"], t["roll_center_z_mm"]])
+            _set(self.lines_camber, p, [t["camber_ground_deg_left"], t["camber_ground_deg_right"]])
+            self._roll_key = (ax, h, rack)
+        for lines, marker, x in ((self.lines_rack, self.mark_rack, rack), (self.lines_rc, self.mark_rc, phi),
+                                 (self.lines_camber, self.mark_camber, phi)):
+            y = np.asarray(lines.y, dtype=float)
+            lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if lines.visible and np.isfinite(y).any() else (-1, 1)
+            marker.x, marker.y = [x, x], [lo, hi]

@@ -1,0 +1,116 @@
+"""The axle mode driven in-process: sliders and play -> axle solver -> scene, readout, curves."""
+
+import inspect
+import re
+
+import numpy as np
+import pythreejs as three
+import pytest
+
+import dws_nb
+from dws_nb.axle.solve import solve_axle
+from dws_nb.ui import axle_mode
+from dws_nb.ui.axle_mode import AxleExplorer, _JOINTS
+
+
+@pytest.fixture(scope="module")
+def app():
+    return AxleExplorer()
+
+
+def _drawn(app, side: int, name: str) -> np.ndarray:
+    k = side * len(_JOINTS) + [n for n, _ in _JOINTS].index(name)
+    return app.scene.to_mm(app.scene._joint_pos.array[k])
+
+
+def _drawn_rc(app) -> np.ndarray:
+    return app.scene.to_mm(app.scene._joint_pos.array[-1])
+
+
+def _value(app, key):
+    return float(re.search(rf"class='dws-{key}' style='text-align:right'>([^<]+)<", app.readout.value).group(1))
+
+
+def test_sliders_and_play_controls_are_tagged(app):
+    for name, s in (("heave_mm", app.heave), ("roll_deg", app.roll), ("rack_mm", app.rack)):
+        assert f"dws-slider-{name}" in s._dom_classes
+    assert "dws-play-roll_deg" in app.play_roll._dom_classes and "dws-play-rack_mm" in app.play_rack._dom_classes
+    assert "dws-scene" in app.scene.renderer._dom_classes and "dws-mode-axle" in app.widget._dom_classes
+
+
+def test_the_scene_draws_both_corners_at_the_solvers_pose(app):
+    app.roll.value, app.rack.value, app.heave.value = 1.5, 10.0, -5.0
+    pose = solve_axle(app.axle, -5.0, 1.5, 10.0)
+    for side, corner in ((0, pose.left), (1, pose.right)):
+        for name in ("uca_outer", "tie_outer", "wheel_center", "tie_inner"):
+            assert _drawn(app, side, name) == pytest.approx(corner.points[name][0], abs=1e-3)  # float32 scene
+    t = dws_nb.axle_sweep(app.axle, -5.0, 1.5, 10.0)
+    z0 = float(np.mean(app.axle.design_contact_patches[:, 2]))
+    assert _drawn_rc(app)[1:] == pytest.approx([t["roll_center_y_mm"][0], t["roll_center_z_mm"][0] + z0], abs=1e-3)
+    assert _value(app, "roll_center_y_mm") == pytest.approx(t["roll_center_y_mm"][0], rel=1e-3)
+    assert _value(app, "ackermann_pct") == pytest.approx(t["ackermann_pct"][0], rel=1e-3)
+    assert "OK" in app.status.value
+
+
+def test_the_roll_centre_moves_with_the_roll(app):
+    app.rack.value, app.heave.value = 0.0, 0.0
+    app.roll.value = -2.0
+    a = _drawn_rc(app)
+    app.roll.value = 2.0
+    b = _drawn_rc(app)
+    assert a[1] == pytest.approx(-b[1], abs=1e-2) and abs(a[1]) > 50.0
+
+
+def test_play_drives_the_slider_and_the_pose(app):
+    app.play_roll.value = 0  # the first frame: the slider's minimum
+    assert app.roll.value == pytest.approx(app.roll.min)
+    frames = app.play_roll.max
+    app.play_roll.value = frames // 2
+    assert app.roll.value == pytest.approx(0.0, abs=1e-12)
+    app.play_rack.value = app.play_rack.max
+    assert app.rack.value == pytest.approx(app.rack.max)
+    t = dws_nb.axle_sweep(app.axle, 0.0, 0.0, app.rack.max)
+    assert _value(app, "steer_deg_left") == pytest.approx(t["steer_deg_left"][0], rel=1e-3)
+    app.play_rack.value = frames  # back to rack 0 for the next tests
+    app.rack.value = 0.0
+
+
+def test_curves_show_ackermann_over_rack_and_roll_centre_and_camber_over_roll(app):
+    app.heave.value, app.rack.value, app.roll.value = 0.0, 0.0, 0.5
+    r = np.linspace(*axle_mode.RACK_RANGE_MM, axle_mode.CURVE_POINTS)
+    want = dws_nb.axle_sweep(app.axle, 0.0, 0.5, r)["ackermann_pct"]
+    np.testing.assert_allclose(np.atleast_2d(app.lines_rack.y)[0], want, equal_nan=True)
+    p = np.linspace(*axle_mode.ROLL_RANGE_DEG, axle_mode.CURVE_POINTS)
+    t = dws_nb.axle_sweep(app.axle, 0.0, p, 0.0)
+    np.testing.assert_allclose(np.asarray(app.lines_rc.y)[0], t["roll_center_y_mm"])
+    np.testing.assert_allclose(np.asarray(app.lines_rc.y)[1], t["roll_center_z_mm"])
+    np.testing.assert_allclose(np.asarray(app.lines_camber.y)[1], t["camber_ground_deg_right"])
+    assert list(app.mark_rc.x) == [0.5, 0.5] and list(app.mark_rack.x) == [0.0, 0.0]
+
+
+def test_a_rear_axle_has_no_rack_and_an_unreachable_roll_keeps_the_drawing():
+    app = AxleExplorer("paper_baseline_axle")
+    app.heave.value = 40.0
+    before = _drawn(app, 0, "tie_outer")
+    app.rack.value = -40.0  # the paper's tie rod cannot reach: the left tie-rod loop opens
+    assert "INFEASIBLE" in app.status.value and "left corner: Infeasible" in app.status.value
+    assert "drawing keeps the last pose" in app.status.value
+    assert _drawn(app, 0, "tie_outer") == pytest.approx(before, abs=1e-3)
+    app.rack.value = -20.0  # and the next change works
+    assert "OK" in app.status.value
+    app.preset.value = "fs_rear_axle"
+    assert app.rack.disabled and app.play_rack.disabled and "not steered" in app.status.value
+    assert not bool(app.lines_rack.visible)  # no Ackermann on a rear axle
+    assert "anti-squat" in app.readout.value
+
+
+def test_no_object_sets_an_euler_rotation(app):
+    """pythreejs issue 413: Euler rotation traits break the view; the camera uses a quaternion."""
+    assert ".rotation" not in inspect.getsource(axle_mode)
+    objs = [app.scene.scene, app.scene.camera, *app.scene.scene.children]
+    for o in objs:
+        if isinstance(o, three.Object3D):
+            assert tuple(o.rotation)[:3] == (0.0, 0.0, 0.0), o
+    for name in axle_mode.VIEWS:
+        app.view_buttons.value = name
+        assert np.linalg.norm(app.scene.camera.quaternion) == pytest.approx(1.0)
