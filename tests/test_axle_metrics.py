@@ -11,20 +11,13 @@ from dws_nb.axle.model import AXLE_PRESETS
 from dws_nb.corner import design as D
 from dws_nb.corner import metrics as M
 from dws_nb.corner.solve import solve
+from test_corner_metrics import corner as plain_corner
 
 
 def corner(**points):
-    """A plain front-left corner (C at y = 760 mm, so a 1520 mm track); keyword points override.
-    Its steering arm (tie_outer about the steering axis L-U) and tie rod lie in z = 210 mm."""
-    base = dict(
-        name="simple", loaded_radius=300.0,
-        lca_front=[200.0, 300.0, 140.0], lca_rear=[-200.0, 300.0, 160.0], lca_outer=[0.0, 700.0, 150.0],
-        uca_front=[150.0, 420.0, 430.0], uca_rear=[-200.0, 420.0, 440.0], uca_outer=[-30.0, 660.0, 450.0],
-        tie_inner=[120.0, 330.0, 210.0], tie_outer=[120.0, 690.0, 210.0],
-        wheel_center=[0.0, 760.0, 300.0], spindle_point=[0.0, 700.0, 300.0],
-    )
-    base.update(points)
-    return D.Design(**base)
+    """test_corner_metrics' plain front-left corner (C at y = 760 mm, a 1520 mm track) with its
+    tie rod level: steering arm (tie_outer about the steering axis L-U) and tie rod in z = 210 mm."""
+    return plain_corner(**{"tie_inner": [120.0, 330.0, 210.0], **points})
 
 
 def parallel_tie_outer():

@@ -29,7 +29,7 @@ from ..axle.model import AXLE_PRESETS, load_axle_preset
 from ..axle.solve import solve_axle
 from ..axle.sweep import axle_sweep
 from .controls import status_html
-from .scene import BLACK, GREEN, GREY, LIGHT, ORANGE, PURPLE, RED, look_at_quaternion, wheel_circle
+from .scene import GREY, HARDPOINTS, LIGHT, ORANGE, look_at_quaternion, wheel_circle
 
 #: Slider ranges and steps (mm, deg).
 HEAVE_RANGE_MM = (-40.0, 40.0)
@@ -51,20 +51,14 @@ GROUND_HALF_LENGTH_MM = 600.0
 VIEWS = {"front": (1.0, 0.0, 0.0), "rear": (-1.0, 0.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.4, 0.9, 0.7)}
 CAMERA_DISTANCE = 8.0
 
-_CORNER_LINKS = (
-    ("uca_front", "uca_outer", RED), ("uca_rear", "uca_outer", RED),
-    ("lca_front", "lca_outer", PURPLE), ("lca_rear", "lca_outer", PURPLE),
-    ("lca_outer", "uca_outer", GREEN), ("lca_outer", "tie_outer", GREEN), ("uca_outer", "tie_outer", GREEN),
-    ("lca_outer", "wheel_center", GREEN), ("uca_outer", "wheel_center", GREEN),
-    ("tie_inner", "tie_outer", BLACK),
-)
+#: Each corner's links and joints: the hardpoint layout's, without the spin-axis stub.
+_CORNER_LINKS = tuple(link for link in HARDPOINTS.links if "spindle_point" not in link)
 #: The body: the chassis frame through both corners' inner pivots.
 _BODY_LINKS = (("uca_front", "uca_front"), ("uca_rear", "uca_rear"), ("lca_front", "lca_front"),
                ("lca_rear", "lca_rear"), ("tie_inner", "tie_inner"))
 _BODY_SIDE_LINKS = (("uca_front", "lca_front"), ("uca_rear", "lca_rear"), ("uca_front", "uca_rear"),
                     ("lca_front", "lca_rear"))
-_JOINTS = (("uca_front", RED), ("uca_rear", RED), ("uca_outer", RED), ("lca_front", PURPLE), ("lca_rear", PURPLE),
-           ("lca_outer", PURPLE), ("tie_inner", BLACK), ("tie_outer", BLACK), ("wheel_center", GREY))
+_JOINTS = HARDPOINTS.joints
 #: Readout rows: (column, label).
 READOUT = (("travel_mm_left", "travel left"), ("travel_mm_right", "travel right"), ("body_roll_deg", "body roll"),
            ("steer_deg_left", "steer left"), ("steer_deg_right", "steer right"), ("ackermann_pct", "Ackermann"),
