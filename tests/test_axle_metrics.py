@@ -168,3 +168,16 @@ def test_outputs_absent_without_their_data_and_undefined_with_a_reason():
     assert "ackermann_pct" in t.reasons
     rt = dws_nb.axle_sweep(rear, roll_deg=1.0)
     assert "anti_squat_pct_left" in rt and "anti_lift_pct_right" in rt and "anti_dive_pct_left" not in rt
+
+
+def test_the_classic_rule_with_a_sliding_rack_gives_far_less_than_100_percent():
+    """Steering arms on the lines from the rear axle's centre through the kingpins, tie rods
+    straight across to a sliding rack: the tie rods' top-view angle change cancels much of
+    the arms' (about 37 % here, as the issue says "about 40 %")."""
+    L, U = np.array([0.0, 700.0, 150.0]), np.array([-30.0, 660.0, 450.0])
+    K = L + (60.0 / 300.0) * (U - L)  # the steering axis at the arm's height, z = 210 mm
+    wheelbase = 1600.0
+    T = K + np.array([120.0, 120.0 * K[1] / (K[0] + wheelbase), 0.0])
+    d = corner(tie_outer=list(T), tie_inner=[T[0], 330.0, 210.0])
+    t = dws_nb.axle_sweep(dws_nb.axle(d, wheelbase=wheelbase), rack_mm=[1.0, 5.0])
+    assert np.all((t["ackermann_pct"] > 30.0) & (t["ackermann_pct"] < 45.0))
