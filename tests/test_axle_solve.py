@@ -78,7 +78,8 @@ def test_a_second_method_brentq_on_the_left_travel():
     n = np.array([0.0, math.sin(psi), math.cos(psi)])
 
     def gap(t_left):
-        return float(n @ (solve(ax.left, t_left, rack).contact_patch - solve(ax.right, 2 * h - t_left, rack).contact_patch))
+        cl, cr = solve(ax.left, t_left, rack).contact_patch, solve(ax.right, 2 * h - t_left, rack).contact_patch
+        return float(n @ (cl - cr))
 
     t = brentq(gap, h - 30.0, h, xtol=1e-13)
     p = solve_axle(ax, h, phi, rack)

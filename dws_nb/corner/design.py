@@ -3,8 +3,9 @@
 A design is one corner in ISO 8855 vehicle axes (x forward, y left, z up), lengths in
 mm, as in the JSON format of CONVENTIONS.md.  The corner is ``front-left`` (outboard =
 +y) or ``front-right`` (its mirror, outboard = -y); :func:`mirror` makes one from the
-other.  The origin is expected on the vehicle centreline (y = 0 is where the roll
-centres are taken).
+other.  ``rear-left`` and ``rear-right`` corners are the same linkage with the tie rod a
+toe link whose inner joint is fixed to the chassis (the rack moves nothing).  The origin
+is expected on the vehicle centreline (y = 0 is where the roll centres are taken).
 
 A :class:`Design` is a value: frozen, compared by identity (``eq=False``), its points
 read-only float arrays ``(3,)``.  Every construction validates, so

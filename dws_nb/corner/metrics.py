@@ -106,8 +106,8 @@ REASONS: Mapping[int, tuple[str, tuple[str, ...]]] = {
     R_ANTI_LIFT: ("anti-lift is undefined: the contact patch does not move vertically", ("anti_lift_pct",)),
     R_RATES: ("rates per mm of travel are undefined at a toggle",
               ("roll_center_z_mm", "fvic_y_mm", "fvic_z_mm", "fvsa_mm", "svic_x_mm", "svic_z_mm", "svsa_mm",
-               "anti_dive_pct", "anti_squat_pct", "anti_lift_pct", "camber_gain_deg_per_mm", "bump_steer_deg_per_mm", "motion_ratio",
-               "wheel_rate_n_per_mm")),
+               "anti_dive_pct", "anti_squat_pct", "anti_lift_pct", "camber_gain_deg_per_mm", "bump_steer_deg_per_mm",
+               "motion_ratio", "wheel_rate_n_per_mm")),
 }
 
 _DEG = 180.0 / math.pi

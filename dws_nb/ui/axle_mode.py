@@ -269,8 +269,8 @@ class AxleExplorer:
         self.fig_rack, self.lines_rack, self.mark_rack = _figure(
             "rack (mm)", "%", ["ackermann_pct"], ["#1f77b4"], "dws-curves-ackermann", "Ackermann over rack")
         self.fig_rc, self.lines_rc, self.mark_rc = _figure(
-            "roll (deg)", "mm", ["roll_center_y_mm", "roll_center_z_mm"], ["#d62728", "#444444"], "dws-curves-roll-centre",
-            "roll centre over roll")
+            "roll (deg)", "mm", ["roll_center_y_mm", "roll_center_z_mm"], ["#d62728", "#444444"],
+            "dws-curves-roll-centre", "roll centre over roll")
         self.fig_camber, self.lines_camber, self.mark_camber = _figure(
             "roll (deg)", "deg", ["camber_ground_deg_left", "camber_ground_deg_right"], ["#2ca02c", "#9467bd"],
             "dws-curves-roll-camber", "camber to the ground over roll")
