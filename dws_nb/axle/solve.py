@@ -185,7 +185,6 @@ def solve_axle(ax: Axle, heave_mm: ArrayLike = 0.0, roll_deg: ArrayLike = 0.0, r
         psi = psi_ref + np.radians(phi_deg)
         n_vec = np.stack([np.zeros_like(psi), np.sin(psi), np.cos(psi)], axis=-1)
         t_left = h.copy()
-        step = np.zeros_like(h)
         ok_ref = pl.ok & pr.ok
         halvings = np.zeros(h.shape, dtype=np.int64)
         g = _yz_dot(n_vec, d)
