@@ -26,7 +26,6 @@ the ground moves (the corner's convention).
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
