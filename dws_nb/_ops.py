@@ -27,16 +27,25 @@ class _Scalar:
     atan2 = staticmethod(math.atan2)
     hypot = staticmethod(math.hypot)
     floor = staticmethod(math.floor)
+    acos = staticmethod(math.acos)
+    copysign = staticmethod(math.copysign)
     maximum = staticmethod(max)
     minimum = staticmethod(min)
+    any = staticmethod(bool)
     is_array = False
 
     @staticmethod
-    def acos_clip(x):
-        return math.acos(-1.0 if x < -1.0 else 1.0 if x > 1.0 else x)
+    def clip1(x):
+        """``x`` clipped to ``[-1, 1]``."""
+        return -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
 
     @staticmethod
     def where(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def select(cond, a: tuple, b: tuple) -> tuple:
+        """The tuple ``a`` where ``cond``, else ``b``."""
         return a if cond else b
 
     @staticmethod
@@ -91,17 +100,31 @@ class _Array:
     sin = staticmethod(np.sin)
     cos = staticmethod(np.cos)
     atan2 = staticmethod(np.arctan2)
-    hypot = staticmethod(np.hypot)
     floor = staticmethod(np.floor)
+    acos = staticmethod(np.arccos)
+    copysign = staticmethod(np.copysign)
     maximum = staticmethod(np.maximum)
     minimum = staticmethod(np.minimum)
     where = staticmethod(np.where)
     not_ = staticmethod(np.logical_not)
+    any = staticmethod(np.any)
     is_array = True
 
     @staticmethod
-    def acos_clip(x):
-        return np.arccos(np.clip(x, -1.0, 1.0))
+    def hypot(x, y):
+        """``sqrt(x**2 + y**2)``: a tenth of ``np.hypot``'s time; the kernels' values are far
+        from overflow (and an underflowed square only rounds a tiny length to zero)."""
+        return np.sqrt(x * x + y * y)
+
+    @staticmethod
+    def clip1(x):
+        """``x`` clipped to ``[-1, 1]``."""
+        return np.clip(x, -1.0, 1.0)
+
+    @staticmethod
+    def select(cond, a: tuple, b: tuple) -> tuple:
+        """Per element, the tuple ``a`` where ``cond``, else ``b``, component by component."""
+        return tuple(np.where(cond, x, y) for x, y in zip(a, b))
 
     @staticmethod
     def and_(*conds):

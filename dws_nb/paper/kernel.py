@@ -7,21 +7,30 @@
 3. with the upright's x axis fixed, ``UprightS`` moves on a circle about that axis and
    must lie on the sphere of radius ``|xRodout|`` about the rod's base: a second
    circle/sphere intersection fixes the upright's rotation (two roots);
-4. each of the (up to) four poses is turned into the paper's Euler angles, every
-   representation (ZYX has two per rotation, plus shifts by 2 pi) is kept, and those
-   inside ``cons`` are the solutions NSolve would return.
+4. each of the (up to) four poses is turned into the paper's Euler angles.  ZYX has two
+   representations per rotation (plus shifts by 2 pi); those inside ``cons`` are the
+   solutions NSolve would return.
 
 No iteration is involved, so every in-domain solution is found, and the residual of
-the literal equations is at round-off level.  The kernel is written once over an
-``ops`` namespace (see :mod:`dws_nb._ops`): Python floats for one parameter set, numpy
-arrays for many.
+the literal equations is at round-off level.  Steps 1-3 (:func:`_poses`) are written
+once over an ``ops`` namespace (see :mod:`dws_nb._ops`): Python floats for one
+parameter set, numpy arrays for many.  Step 4 has two consumers of the same poses:
+
+- :func:`_solve` (what :func:`solve_paper` runs): per pose the one representation that
+  can lie in ``cons`` is picked directly (``gamma_lcu`` and ``gamma_cr`` span less than
+  pi, so at most one of each pair is in their range), giving at most one solution per
+  pose; points and residual are computed for the chosen solution only;
+- :func:`_kernel` (the plain reference, and what the per-candidate listings of
+  :class:`PaperSolution` are built from): all 16 candidates, 4 per pose, each shifted
+  towards the domain and tested, with :func:`_choose` choosing among them.
+
+A test checks that the two agree on 100,000 random parameter sets and the singular cases.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,13 +44,11 @@ from .model import (
 Array = NDArray[np.float64]
 
 # --------------------------------------------------------------------------------------
-# The exact solver.  The kernel is written once over an ``ops`` namespace (see _ops):
-# Python floats for one parameter set, numpy arrays for many.
+# Steps 1-3: the poses.  Vectors are component tuples (see _ops); written out for speed.
 # --------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class _Loop:
+class _Loop(NamedTuple):
     """How one closed loop fares: gap (units, 0 if it closes), margin to a toggle
     (units), whether every angle closes it, whether the link is too short to reach."""
 
@@ -52,27 +59,29 @@ class _Loop:
 
 
 def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R):
-    """Angles where ``c + r (cos t e1 + sin t e2)`` meets the sphere ``|x - s| = |R|``.
+    """Where ``c + r (cos t e1 + sin t e2)`` meets the sphere ``|x - s| = |R|``.
 
-    ``e1, e2`` are orthonormal.  Returns the two roots ``(t-, t+)`` (when the loop cannot
-    close, both are the angle of nearest approach, which is where the loop is drawn
-    broken) and a :class:`_Loop`.
+    ``e1, e2`` are orthonormal.  Returns the two roots ``(t, cos t, sin t)`` for
+    ``t-, t+`` (when the loop cannot close, both are the angle of nearest approach, which
+    is where the loop is drawn broken) and a :class:`_Loop`.  The cosines and sines come
+    from the construction (no trigonometric call).
     """
-    d = V.sub(c, s)
-    A = 2.0 * r * V.dot(d, e1)
-    B = 2.0 * r * V.dot(d, e2)
-    base = V.dot(d, d) + r * r
+    d0, d1, d2 = c[0] - s[0], c[1] - s[1], c[2] - s[2]
+    A = 2.0 * r * (d0 * e1[0] + d1 * e1[1] + d2 * e1[2])
+    B = 2.0 * r * (d0 * e2[0] + d1 * e2[1] + d2 * e2[2])
+    base = d0 * d0 + d1 * d1 + d2 * d2 + r * r
     rho = o.hypot(A, B)
     dmin = o.sqrt(o.maximum(base - rho, 0.0))
     dmax = o.sqrt(base + rho)
     Rabs = abs(R)
-    loop = _Loop(gap=o.maximum(o.maximum(dmin - Rabs, Rabs - dmax), 0.0),
-                 margin=o.minimum(Rabs - dmin, dmax - Rabs),
-                 free=dmax - dmin <= TOGGLE_TOL,
-                 short=Rabs < dmin)
-    half = o.acos_clip(o.div(R * R - base, rho, 1.0))
-    mid = o.atan2(B, A)
-    return (mid - half, mid + half), loop
+    loop = _Loop(o.maximum(o.maximum(dmin - Rabs, Rabs - dmax), 0.0), o.minimum(Rabs - dmin, dmax - Rabs),
+                 dmax - dmin <= TOGGLE_TOL, Rabs < dmin)
+    x = o.clip1(o.div(R * R - base, rho, 1.0))  # cos of the half angle between the roots
+    sx = o.sqrt(1.0 - x * x)
+    half, mid = o.acos(x), o.atan2(B, A)
+    cm, sm = o.div(A, rho, o.copysign(1.0, A)), o.div(B, rho, 0.0)  # cos mid, sin mid
+    cc, ss, sc, cs = cm * x, sm * sx, sm * x, cm * sx
+    return ((mid - half, cc + ss, sc - cs), (mid + half, cc - ss, sc + cs)), loop
 
 
 def _lock_alpha_gamma(o, sigma, sign):
@@ -86,150 +95,311 @@ def _lock_alpha_gamma(o, sigma, sign):
 
 
 def _euler_zyx(o, R00, R10, R20, R01, R11, R21, R22):
-    """Both ZYX triples ``(alpha, beta, gamma)`` of ``R = rotZ(g) rotY(b) rotX(a)``.
+    """The first ZYX triple ``(alpha, beta, gamma)`` of ``R = rotZ(g) rotY(b) rotX(a)``, and gimbal.
 
-    Returns ``((a, b, g), (a + pi, pi - b, g + pi), gimbal)``.  At gimbal lock
-    (``cos b = 0``) only ``alpha + gamma`` (``b = -pi/2``) or ``alpha - gamma``
-    (``b = pi/2``) is fixed; the first triple is one valid split and the second is not
-    a different solution (the caller drops it).
+    ``beta`` is in ``[-pi/2, pi/2]``; the other triple is :func:`_other_zyx` of it.  At
+    gimbal lock (``cos b = 0``) only ``alpha + gamma`` (``b = -pi/2``) or
+    ``alpha - gamma`` (``b = pi/2``) is fixed; the triple returned is one valid split and
+    the other triple is not a different solution (the callers drop it).
     """
     sb = -R20
     cb = o.hypot(R21, R22)
     gimbal = cb < GIMBAL_TOL
-    sign = o.where(sb < 0.0, 1.0, -1.0)
-    a_lock, g_lock = _lock_alpha_gamma(o, o.atan2(-sign * R01, R11), sign)
-    a = o.where(gimbal, a_lock, o.atan2(R21, R22))
-    b = o.where(gimbal, -sign * (PI / 2), o.atan2(sb, cb))
-    g = o.where(gimbal, g_lock, o.atan2(R10, R00))
-    return (a, b, g), (a + PI, PI - b, g + PI), gimbal
+    a, b, g = o.atan2(R21, R22), o.atan2(sb, cb), o.atan2(R10, R00)
+    if o.any(gimbal):  # rare: computed only when some element is at gimbal lock
+        sign = o.where(sb < 0.0, 1.0, -1.0)
+        a_lock, g_lock = _lock_alpha_gamma(o, o.atan2(-sign * R01, R11), sign)
+        a, b, g = o.where(gimbal, a_lock, a), o.where(gimbal, -sign * (PI / 2), b), o.where(gimbal, g_lock, g)
+    return (a, b, g), gimbal
 
 
-def _rod_angles(o, d: V.Vec):
-    """Both ``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x = d`` (``d`` unit), and gimbal.
+def _other_zyx(a, b, g) -> tuple:
+    """The second ZYX triple of the rotation that ``(a, b, g)`` represents."""
+    return a + PI, PI - b, g + PI
 
-    With the rod vertical, ``gamma_cr`` is free: 0 is returned and the second pair is
-    not a different solution.
+
+def _rod_angles(o, d0, d1, d2):
+    """``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x = d`` (``d`` unit), and gimbal.
+
+    With the rod vertical, ``gamma_cr`` is free: 0 is returned and the other pair
+    (:func:`_other_rod`) is not a different solution.
     """
-    horizontal = o.hypot(d[0], d[1])
+    horizontal = o.hypot(d0, d1)
     gimbal = horizontal < GIMBAL_TOL
-    b = o.atan2(-d[2], horizontal)
-    g = o.where(gimbal, 0.0, o.atan2(d[1], d[0]))
-    return (b, g), (PI - b, g + PI), gimbal
+    return (o.atan2(-d2, horizontal), o.where(gimbal, 0.0, o.atan2(d1, d0))), gimbal
 
 
-_LOW = {n: lo - DOMAIN_TOL for n, (lo, _) in DOMAIN.items()}
-_HIGH = {n: hi + DOMAIN_TOL for n, (_, hi) in DOMAIN.items()}
-_FULL_TURN = {n for n in UNKNOWNS if DOMAIN[n][1] - DOMAIN[n][0] >= TWO_PI}
-_INV_TWO_PI = 1.0 / TWO_PI
+def _other_rod(b, g) -> tuple:
+    """The second ``(beta_cr, gamma_cr)`` pointing the rod the same way."""
+    return PI - b, g + PI
 
 
-def _represent(o, angles: tuple, names: tuple, ref: tuple):
-    """Shift ``angles`` towards their domains: the values, whether all are inside, and
-    their squared distance to ``ref``."""
-    vals, cost, inside = [], 0.0, True
-    for name, v, r in zip(names, angles, ref):
-        low = _LOW[name]
-        v = v - TWO_PI * o.floor((v - low) * _INV_TWO_PI)
-        if name not in _FULL_TURN:
-            inside = o.and_(inside, v <= _HIGH[name])
-        vals.append(v)
-        cost = cost + (v - r) * (v - r)
-    return vals, inside, cost
+class _Root(NamedTuple):
+    """One root of the upper loop: ``beta_cuc`` shifted towards its domain, whether it
+    is inside, and the tie-rod loop it leads to."""
+
+    b: object
+    inside: object
+    loop_S: _Loop
 
 
-_NAN6 = (math.nan,) * 6
-_PRUNED_LOOP = _Loop(gap=math.inf, margin=-math.inf, free=False, short=False)
+class _Pose(NamedTuple):
+    """One pose ``(i, j)`` (upper-loop root, tie-rod-loop root): whether it assembles
+    (closes both loops and is not the repeat of a double root), the first Euler triples
+    of the upright (``up``) and of the rod (``rod``), and whether each is at gimbal lock."""
+
+    i: int
+    j: int
+    closes: object
+    up: tuple
+    gimbal_up: object
+    rod: tuple
+    gimbal_rod: object
 
 
-def _kernel(o, p: Mapping, ref: tuple, prune: bool = False) -> dict:
-    """Enumerate every assembly of the paper's linkage for parameters ``p``.
+class _Poses(NamedTuple):
+    """What :func:`_poses` finds: the upper loop, whether the upright has a steering arm,
+    the two upper-loop roots (:class:`_Root`, None where skipped) and the poses."""
 
-    Candidates are numbered ``k = ((i * 2 + j) * 2 + m) * 2 + n`` over the upper-loop
-    root ``i``, the tie-rod-loop root ``j``, the upright's Euler representation ``m``
-    and the rod's ``n``.  Returns the candidates' unknowns (shifted towards the domain),
-    whether each closes both loops (and is not a repeat), whether it is inside the
-    domain, its squared distance to ``ref``, and the loops' diagnostics.
+    loop_U: _Loop
+    has_arm: object
+    roots: list
+    poses: list
 
-    ``prune`` (Python floats only) skips the branch of an upper-loop root whose
-    ``beta_cuc`` is outside the domain: its eight candidates are left as NaN, neither
-    closing nor inside, which is all :func:`solve_paper` needs to choose.
+
+def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
+    """Steps 1-3 for parameters ``p``: the (up to) four poses, in the order ``(i, j)``.
+
+    ``skip`` (Python floats only) leaves out what cannot be a solution: the roots whose
+    ``beta_cuc`` is outside the domain, and the poses that do not assemble.
     """
     beta = p["beta"]
     cb, sb = o.cos(beta), o.sin(beta)
     # The upright's base, carried by the lower arm (ACLCA(0, beta, 0, 0, 0, 0)).
-    P_L = (p["txlcu"] * cb, p["tylcu"], -p["txlcu"] * sb)
+    txl = p["txlcu"]
+    P_L = (txl * cb, p["tylcu"], -txl * sb)
 
     # Upper loop: UCAout = t + yUCAout e2 + xUCAout (cos b e1 - sin b e3), with e the
     # columns of rotZ(gamma_cuc) rotX(alpha_cuc), must be |xUprightU| from UprightL.
     ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
     cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
     e1, e2, e3 = (cg, sg, 0.0), (-sg * ca, cg * ca, sa), (sg * sa, -cg * sa, ca)
-    xU, xUU = p["xUCAout"], p["xUprightU"]
-    c_U = V.axpy(p["yUCAout"], e2, (p["txcuc"], p["tycuc"], p["tzcuc"]))
-    roots_U, loop_U = _circle_sphere(o, c_U, e1, V.scale(-1.0, e3), xU, P_L, xUU)
-    sign_u = o.where(xUU < 0.0, -1.0, 1.0)
+    xU, xUU, yU = p["xUCAout"], p["xUprightU"], p["yUCAout"]
+    c_U = (yU * e2[0] + p["txcuc"], yU * e2[1] + p["tycuc"], yU * e2[2] + p["tzcuc"])
+    roots_U, loop_U = _circle_sphere(o, c_U, e1, (-e3[0], -e3[1], -e3[2]), xU, P_L, xUU)
 
-    xS, yS, zS, xR = p["xUprightS"], p["yUprightS"], p["zUprightS"], p["xRodout"]
+    yS, zS = p["yUprightS"], p["zUprightS"]
     rho_S = o.hypot(yS, zS)
     has_arm = rho_S > LENGTH_TOL
+    out = _Poses(loop_U, has_arm, [None, None], [])
+    closes_U = loop_U.gap <= CLOSE_TOL
+    if skip and not closes_U:
+        return out
+    distinct_U = loop_U.margin > TOGGLE_TOL
+    sign_u = o.where(xUU < 0.0, -1.0, 1.0)
+    xS, xR = p["xUprightS"], p["xRodout"]
     cos_l, sin_l = o.div(yS, rho_S, 1.0), o.div(zS, rho_S, 0.0)
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     sign_r = o.where(xR < 0.0, -1.0, 1.0)
-
-    closes_U = loop_U.gap <= CLOSE_TOL
-    distinct_U = loop_U.margin > TOGGLE_TOL
-    ref_up, ref_rod = ref[1:4], ref[4:6]
-    cands, closes, inside, costs = [], [], [], []
-    loops_S, gimbals = [], []
-    for i, b in enumerate(roots_U):
-        (b_dom,), b_in, cost_b = _represent(o, (b,), UNKNOWNS[:1], ref[:1])
-        if prune and not b_in:
-            loops_S.append(_PRUNED_LOOP)
-            gimbals += [False, False]
-            cands += [_NAN6] * 8
-            closes += [False] * 8
-            inside += [False] * 8
-            costs += [math.inf] * 8
-            continue
-        U = V.add(c_U, V.comb(xU * o.cos(b), e1, -xU * o.sin(b), e3))
-        u = V.scale(sign_u, V.unit(o, V.sub(U, P_L)))  # the upright's x axis
-        use_y = abs(u[1]) < 0.9  # a helper axis not parallel to u
-        pv = V.unit(o, (o.where(use_y, u[2], 0.0), o.where(use_y, 0.0, -u[2]), o.where(use_y, -u[0], u[1])))
-        qv = V.cross(u, pv)
-        c_S = V.axpy(xS, u, P_L)
-        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR)
-        loops_S.append(loop_S)
+    for i, (b, cos_b, sin_b) in enumerate(roots_U):
+        (b_dom,), b_in = _represent(o, (b,), 0)
         pose_U = o.and_(closes_U, distinct_U) if i else closes_U
-        for j, phi in enumerate(roots_S):
-            cph, sph = o.cos(phi), o.sin(phi)
-            g1 = V.comb(cph, pv, sph, qv)  # where the steering arm's direction goes
-            g2 = V.comb(cph, qv, -sph, pv)
-            col_y = V.comb(cos_l, g1, -sin_l, g2)
-            col_z = V.comb(sin_l, g1, cos_l, g2)
+        if skip and not (b_in and pose_U):
+            continue
+        s1, s3 = xU * cos_b, -xU * sin_b
+        w0 = c_U[0] + s1 * e1[0] + s3 * e3[0] - P_L[0]
+        w1 = c_U[1] + s1 * e1[1] + s3 * e3[1] - P_L[1]
+        w2 = c_U[2] + s3 * e3[2] - P_L[2]
+        k = sign_u * o.div(1.0, o.sqrt(w0 * w0 + w1 * w1 + w2 * w2), 0.0)
+        u0, u1, u2 = w0 * k, w1 * k, w2 * k  # the upright's x axis
+        use_y = abs(u1) < 0.9  # a helper axis not parallel to u
+        h0, h1, h2 = o.where(use_y, u2, 0.0), o.where(use_y, 0.0, -u2), o.where(use_y, -u0, u1)
+        k = o.div(1.0, o.sqrt(h0 * h0 + h1 * h1 + h2 * h2), 0.0)
+        pv = (h0 * k, h1 * k, h2 * k)
+        qv = (u1 * pv[2] - u2 * pv[1], u2 * pv[0] - u0 * pv[2], u0 * pv[1] - u1 * pv[0])
+        c_S = (P_L[0] + xS * u0, P_L[1] + xS * u1, P_L[2] + xS * u2)
+        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR)
+        out.roots[i] = _Root(b_dom, b_in, loop_S)
+        closes_S = loop_S.gap <= CLOSE_TOL
+        for j, (_, cph, sph) in enumerate(roots_S):
+            pose = o.and_(pose_U, closes_S, loop_S.margin > TOGGLE_TOL) if j else o.and_(pose_U, closes_S)
+            if skip and not pose:
+                continue
+            # The steering arm points along g1 = cos phi pv + sin phi qv; the upright's y
+            # and z columns are g1, g2 = u x g1 turned back by the arm's angle l.
+            c2, s2 = cos_l * cph + sin_l * sph, cos_l * sph - sin_l * cph
+            y0, y1, y2 = c2 * pv[0] + s2 * qv[0], c2 * pv[1] + s2 * qv[1], c2 * pv[2] + s2 * qv[2]
+            z0, z2 = c2 * qv[0] - s2 * pv[0], c2 * qv[2] - s2 * pv[2]
             # R_u = rotY(beta)^T R_g, the upright in the lower arm's frame (entries used)
-            R00, R10, R20 = u[0] * cb - u[2] * sb, u[1], u[0] * sb + u[2] * cb
-            R01, R11, R21 = col_y[0] * cb - col_y[2] * sb, col_y[1], col_y[0] * sb + col_y[2] * cb
-            R22 = col_z[0] * sb + col_z[2] * cb
-            up1, up2, gimbal_up = _euler_zyx(o, R00, R10, R20, R01, R11, R21, R22)
-            S = V.axpy(rho_S, g1, c_S)
-            rod1, rod2, gimbal_rod = _rod_angles(o, V.scale(sign_r, V.unit(o, V.sub(S, t_cr))))
-            gimbals.append(o.or_(gimbal_up, gimbal_rod))
-            pose = o.and_(pose_U, loop_S.gap <= CLOSE_TOL)
-            if j:
-                pose = o.and_(pose, loop_S.margin > TOGGLE_TOL)
-            ups = [_represent(o, up, UNKNOWNS[1:4], ref_up) for up in (up1, up2)]
-            rods = [_represent(o, rod, UNKNOWNS[4:6], ref_rod) for rod in (rod1, rod2)]
-            for m, (vals_up, in_up, cost_up) in enumerate(ups):
-                rep_up = o.and_(pose, o.not_(gimbal_up)) if m else pose
-                in_up = o.and_(b_in, in_up)
-                cost_up = cost_b + cost_up
-                for n, (vals_rod, in_rod, cost_rod) in enumerate(rods):
-                    cands.append((b_dom, *vals_up, *vals_rod))
-                    closes.append(o.and_(rep_up, o.not_(gimbal_rod)) if n else rep_up)
-                    inside.append(o.and_(in_up, in_rod))
-                    costs.append(cost_up + cost_rod)
-    return {"ops": o, "pruned": prune, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
-            "loop_U": loop_U, "loops_S": loops_S, "gimbals": gimbals, "has_arm": has_arm}
+            up, gimbal_up = _euler_zyx(o, u0 * cb - u2 * sb, u1, u0 * sb + u2 * cb, y0 * cb - y2 * sb, y1,
+                                       y0 * sb + y2 * cb, z0 * sb + z2 * cb)
+            r0 = rho_S * (cph * pv[0] + sph * qv[0]) + c_S[0] - t_cr[0]  # UprightS - Rodin
+            r1 = rho_S * (cph * pv[1] + sph * qv[1]) + c_S[1] - t_cr[1]
+            r2 = rho_S * (cph * pv[2] + sph * qv[2]) + c_S[2] - t_cr[2]
+            k = sign_r * o.div(1.0, o.sqrt(r0 * r0 + r1 * r1 + r2 * r2), 0.0)
+            rod, gimbal_rod = _rod_angles(o, r0 * k, r1 * k, r2 * k)
+            out.poses.append(_Pose(i, j, pose, up, gimbal_up, rod, gimbal_rod))
+    return out
+
+
+_LOWS = tuple(DOMAIN[n][0] - DOMAIN_TOL for n in UNKNOWNS)
+#: Upper bounds (with the tolerance), None for the unknowns whose range is a full turn.
+_HIGHS = tuple(None if DOMAIN[n][1] - DOMAIN[n][0] >= TWO_PI else DOMAIN[n][1] + DOMAIN_TOL for n in UNKNOWNS)
+_FULL_TURN = {n for n, high in zip(UNKNOWNS, _HIGHS) if high is None}
+_INV_TWO_PI = 1.0 / TWO_PI
+
+
+def _represent(o, angles: tuple, at: int) -> tuple[tuple, object]:
+    """Shift ``angles`` (the unknowns ``UNKNOWNS[at:]``) by ``2 pi k`` into ``[low, low + 2 pi)``;
+    returns them and whether all are inside their domains."""
+    vals, inside = [], True
+    for k, v in enumerate(angles, at):
+        low = _LOWS[k]
+        v = v - TWO_PI * o.floor((v - low) * _INV_TWO_PI)
+        if _HIGHS[k] is not None:
+            inside = o.and_(inside, v <= _HIGHS[k])
+        vals.append(v)
+    return tuple(vals), inside
+
+
+def _distance2(vals: tuple, at: int, ref: tuple):
+    """Squared distance of ``vals`` (the unknowns ``UNKNOWNS[at:]``) to ``ref`` (all six)."""
+    d = vals[0] - ref[at]
+    cost = d * d
+    for k in range(1, len(vals)):
+        d = vals[k] - ref[at + k]
+        cost = cost + d * d
+    return cost
+
+
+def _in_range(o, v, k: int):
+    """Whether angle ``v`` (an unnormalised value in ``(-pi, pi]``) is inside unknown ``k``'s range."""
+    return o.and_(v >= _LOWS[k], v <= _HIGHS[k])
+
+
+# --------------------------------------------------------------------------------------
+# Step 4, fast: the one representation per pose that can be in the domain
+# --------------------------------------------------------------------------------------
+
+_GAMMA_LCU, _GAMMA_CR = UNKNOWNS.index("gamma_lcu"), UNKNOWNS.index("gamma_cr")
+_NAN6 = (math.nan,) * 6
+
+
+def _solve(o, p: Mapping, ref: tuple) -> dict:
+    """The chosen solution for parameters ``p`` (Python floats or arrays) and reference ``ref``.
+
+    Per pose, ``gamma_lcu`` of the upright's first Euler triple decides which triple can
+    be in the domain (if the first's ``gamma`` is in ``[-1, 1]`` the second's, shifted by
+    pi, is not; if it is not, only the second can be), and ``gamma_cr`` likewise for the
+    rod; that one candidate is shifted and tested exactly as :func:`_kernel` does, so
+    values, costs and the choice agree bit for bit.  Returns what :func:`_finish` does,
+    plus (Python floats only) ``"found"``: every in-domain solution in enumeration order
+    as ``(k, unknowns, toggle, gimbal)``.
+    """
+    fast = not o.is_array
+    g = _poses(o, p, skip=fast)
+    loop_U = g.loop_U
+    # the choice so far: cost, candidate number k, six unknowns, gimbal, tie-rod margin
+    state = (math.inf, 0, *_NAN6, False, math.inf)
+    n_sol, found = 0, []
+    for pose in g.poses:
+        root = g.roots[pose.i]
+        m = o.not_(_in_range(o, pose.up[2], _GAMMA_LCU))  # only the second triple can be inside
+        n = o.not_(_in_range(o, pose.rod[1], _GAMMA_CR))
+        vals_up, in_up = _represent(o, o.select(m, _other_zyx(*pose.up), pose.up), 1)
+        vals_rod, in_rod = _represent(o, o.select(n, _other_rod(*pose.rod), pose.rod), 4)
+        valid = o.and_(pose.closes, root.inside, in_up, in_rod,
+                       o.not_(o.and_(m, pose.gimbal_up)), o.not_(o.and_(n, pose.gimbal_rod)))
+        d = root.b - ref[0]
+        cost = (d * d + _distance2(vals_up, 1, ref)) + _distance2(vals_rod, 4, ref)
+        k = (pose.i * 2 + pose.j) * 4 + m * 2 + n
+        gimbal = o.or_(pose.gimbal_up, pose.gimbal_rod)
+        margin_S = root.loop_S.margin
+        state = o.select(o.and_(valid, cost < state[0]),
+                         (cost, k, root.b, *vals_up, *vals_rod, gimbal, margin_S), state)
+        n_sol = n_sol + valid
+        if fast and valid:
+            toggle = loop_U.margin <= TOGGLE_TOL or margin_S <= TOGGLE_TOL
+            found.append((k, (root.b, *vals_up, *vals_rod), toggle, gimbal))
+    loops_S = [r.loop_S for r in g.roots if r is not None]
+    out = _finish(o, p, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, loops_S, state[9]))
+    out["found"] = found
+    return out
+
+
+def _singular(o, p: Mapping, g: _Poses, loops_S: list, margin_S):
+    """Whether a found solution is singular: a loop closes at every angle, the upright has
+    no length or no steering arm, or a loop (the chosen root's tie-rod loop) is at a toggle."""
+    return o.or_(g.loop_U.free, *(loop.free for loop in loops_S), o.not_(g.has_arm),
+                 abs(p["xUprightU"]) <= LENGTH_TOL, g.loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
+
+
+def _finish(o, p: Mapping, n_sol, chosen, values: tuple, gimbal, singular) -> dict:
+    """The result of a choice: status, unknowns (NaN where none), points and residual."""
+    found = n_sol > 0
+    unknowns = {name: o.where(found, v, math.nan) for name, v in zip(UNKNOWNS, values)}
+    pts = _forward(o, p, unknowns)
+    return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
+            "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
+            "residual": _residual(o, pts), "angles_unique": o.not_(o.and_(gimbal, found))}
+
+
+# --------------------------------------------------------------------------------------
+# Step 4, reference: every candidate
+# --------------------------------------------------------------------------------------
+
+
+def _kernel(o, p: Mapping, ref: tuple) -> dict:
+    """Enumerate every assembly candidate of the paper's linkage for parameters ``p``.
+
+    Candidates are numbered ``k = ((i * 2 + j) * 2 + m) * 2 + n`` over the upper-loop
+    root ``i``, the tie-rod-loop root ``j``, the upright's Euler representation ``m``
+    and the rod's ``n``.  Returns the candidates' unknowns (shifted towards the domain),
+    whether each closes both loops (and is not a repeat), whether it is inside the
+    domain, its squared distance to ``ref``, and the loops' diagnostics.
+    """
+    g = _poses(o, p)
+    cands, closes, inside, costs, gimbals = [], [], [], [], []
+    for pose in g.poses:
+        root = g.roots[pose.i]
+        gimbals.append(o.or_(pose.gimbal_up, pose.gimbal_rod))
+        d = root.b - ref[0]
+        cost_b = d * d
+        ups = [_represent(o, up, 1) for up in (pose.up, _other_zyx(*pose.up))]
+        rods = [_represent(o, rod, 4) for rod in (pose.rod, _other_rod(*pose.rod))]
+        for m, (vals_up, in_up) in enumerate(ups):
+            rep_up = o.and_(pose.closes, o.not_(pose.gimbal_up)) if m else pose.closes
+            in_up = o.and_(root.inside, in_up)
+            cost_up = cost_b + _distance2(vals_up, 1, ref)
+            for n, (vals_rod, in_rod) in enumerate(rods):
+                cands.append((root.b, *vals_up, *vals_rod))
+                closes.append(o.and_(rep_up, o.not_(pose.gimbal_rod)) if n else rep_up)
+                inside.append(o.and_(in_up, in_rod))
+                costs.append(cost_up + _distance2(vals_rod, 4, ref))
+    return {"ops": o, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
+            "loop_U": g.loop_U, "loops_S": [r.loop_S for r in g.roots], "gimbals": gimbals,
+            "has_arm": g.has_arm, "poses": g}
+
+
+def _choose(o, p: Mapping, k: dict) -> dict:
+    """The reference choice among :func:`_kernel`'s candidates: what :func:`_solve` returns."""
+    valid = [o.and_(c, i) for c, i in zip(k["closes"], k["inside"])]
+    chosen = o.argmin_valid(k["costs"], valid)
+    margin_S = o.choose(chosen // 8, [loop.margin for loop in k["loops_S"]])
+    return _finish(o, p, o.count(valid), chosen, o.pick(chosen, k["cands"]), o.choose(chosen // 4, k["gimbals"]),
+                   _singular(o, p, k["poses"], k["loops_S"], margin_S))
+
+
+def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
+    """A kernel's candidates as arrays: unknowns ``S + (16, 6)`` and in-domain solutions ``S + (16,)``."""
+    stack = k["ops"].stack
+    cands = np.moveaxis(np.array([stack(c) for c in k["cands"]], dtype=np.float64), (0, 1), (-2, -1))
+    return cands, np.moveaxis(stack(k["closes"]) & stack(k["inside"]), 0, -1)
+
+
+# --------------------------------------------------------------------------------------
+# Forward kinematics and the residual of the literal equations
+# --------------------------------------------------------------------------------------
 
 
 def _zyx_matrix(o, a, b, g) -> tuple:
@@ -296,35 +466,9 @@ def _residual(o, pts: Mapping[str, V.Vec]):
     return out
 
 
-
 def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
     """Points of one pose (Python-float components) as arrays ``(3,)``."""
     return {n: np.array(v) for n, v in pts.items()}
-
-
-def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
-    """A kernel's candidates as arrays: unknowns ``S + (16, 6)`` and in-domain solutions ``S + (16,)``."""
-    stack = k["ops"].stack
-    cands = np.moveaxis(np.array([stack(c) for c in k["cands"]], dtype=np.float64), (0, 1), (-2, -1))
-    return cands, np.moveaxis(stack(k["closes"]) & stack(k["inside"]), 0, -1)
-
-
-def _choose(o, p: Mapping, k: dict) -> dict:
-    """From the kernel's candidates: the chosen solution, its status, points, residual."""
-    valid = [o.and_(c, i) for c, i in zip(k["closes"], k["inside"])]
-    chosen = o.argmin_valid(k["costs"], valid)
-    n_sol = o.count(valid)
-    found = n_sol > 0
-    unknowns = {name: o.where(found, v, math.nan) for name, v in zip(UNKNOWNS, o.pick(chosen, k["cands"]))}
-    loop_U = k["loop_U"]
-    margin_S = o.choose(chosen // 8, [l.margin for l in k["loops_S"]])
-    gimbal = o.choose(chosen // 4, k["gimbals"])
-    singular = o.or_(loop_U.free, *(l.free for l in k["loops_S"]), o.not_(k["has_arm"]),
-                     abs(p["xUprightU"]) <= LENGTH_TOL, loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
-    pts = _forward(o, p, unknowns)
-    return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
-            "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
-            "residual": _residual(o, pts), "angles_unique": o.not_(o.and_(gimbal, found))}
 
 
 def _principal(angle):

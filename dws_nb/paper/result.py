@@ -73,15 +73,14 @@ class PaperSolution(StatusMixin):
     angles_unique: object
     rule: str
     _ref: tuple = field(repr=False)
-    _given_kernel: dict | None = field(repr=False)
     _chosen: object = field(repr=False)
+    _found: tuple | None = field(default=None, repr=False)
     _chosen_points: dict | None = field(default=None, repr=False)
 
     @cached_property
     def _kernel(self) -> dict:
-        """Every candidate, none pruned (recomputed when the solve pruned or kept none)."""
-        if self._given_kernel is not None and not self._given_kernel["pruned"]:
-            return self._given_kernel
+        """Every candidate (the reference enumeration), computed on first request: the
+        solve itself only picks the in-domain one per pose."""
         return _kernel(V.ARRAY if self.shape else V.SCALAR, self.params, self._ref)
 
     @property
@@ -132,9 +131,7 @@ class PaperSolution(StatusMixin):
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
         self._require_scalar("solutions")
-        k = self._given_kernel or self._kernel  # pruning keeps every in-domain candidate
-        return tuple(self._assembly(i, True, k) for i, (c, inside) in enumerate(zip(k["closes"], k["inside"]))
-                     if c and inside)
+        return tuple(self._solution(*found) for found in self._found)
 
     @property
     def chosen_index(self) -> int | None:
@@ -142,7 +139,7 @@ class PaperSolution(StatusMixin):
         self._require_scalar("chosen_index")
         if not self.n_solutions:
             return None
-        return int(np.count_nonzero(self.valid[: int(self._chosen)]))
+        return [k for k, *_ in self._found].index(self._chosen)
 
     def outside(self) -> tuple[Assembly, ...]:
         """Assemblies that close both loops but have no representation inside ``cons``.
@@ -152,7 +149,7 @@ class PaperSolution(StatusMixin):
         self._require_scalar("outside")
         closes = self.closes.reshape(4, 4)
         poses = closes.any(axis=1) & ~self.valid.reshape(4, 4).any(axis=1)
-        return tuple(self._assembly(int(q * 4 + np.argmax(closes[q])), False) for q in np.flatnonzero(poses))
+        return tuple(self._assembly(int(q * 4 + np.argmax(closes[q]))) for q in np.flatnonzero(poses))
 
     def display(self) -> "Display":
         """What to draw for this (scalar) result, as the paper's Figure 3 does.
@@ -167,7 +164,7 @@ class PaperSolution(StatusMixin):
             return Display(self.points, ())
         closes = self.closes
         if closes.any():
-            return Display(self._assembly(int(np.argmax(closes)), False).points, ())
+            return Display(self._assembly(int(np.argmax(closes))).points, ())
         d = self.diagnostics
         iu = 0 if d["gap_U"] > CLOSE_TOL else _upper_root(self.all_unknowns, d["gap_S"])[0]
         unknowns = {n: float(v) for n, v in zip(UNKNOWNS, _principal(self.all_unknowns[iu * 8]))}
@@ -177,15 +174,21 @@ class PaperSolution(StatusMixin):
                        if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
         return Display(pts, broken)
 
-    def _assembly(self, k: int, inside: bool, kern: dict | None = None) -> Assembly:
-        """Candidate ``k`` of a scalar result as an :class:`Assembly` (principal angles if outside)."""
-        kern = kern or self._kernel
-        values = kern["cands"][k] if inside else (float(_principal(v)) for v in kern["cands"][k])
+    def _solution(self, k: int, values: tuple, toggle: bool, gimbal: bool) -> Assembly:
+        """In-domain candidate ``k`` of a scalar result, as the solve found it, as an :class:`Assembly`."""
         unknowns = dict(zip(UNKNOWNS, values))
         # the chosen solution's points were computed by the solve already
-        pts = self._chosen_points if inside and k == self._chosen else _forward(V.SCALAR, self.params, unknowns)
+        pts = self._chosen_points if k == self._chosen else _forward(V.SCALAR, self.params, unknowns)
+        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), True, toggle, gimbal)
+
+    def _assembly(self, k: int) -> Assembly:
+        """Candidate ``k`` of the reference enumeration (scalar result, outside the domain) as an
+        :class:`Assembly` with principal angles."""
+        kern = self._kernel
+        unknowns = dict(zip(UNKNOWNS, (float(_principal(v)) for v in kern["cands"][k])))
+        pts = _forward(V.SCALAR, self.params, unknowns)
         toggle = kern["loop_U"].margin <= TOGGLE_TOL or kern["loops_S"][k // 8].margin <= TOGGLE_TOL
-        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), inside, bool(toggle),
+        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), False, bool(toggle),
                         bool(kern["gimbals"][k // 4]))
 
 

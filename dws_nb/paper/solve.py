@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
-from .kernel import _candidates, _choose, _kernel, _points_array
+from .kernel import _candidates, _kernel, _points_array, _solve
 from .model import POINTS, UNKNOWNS, resolve_params
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
 
@@ -53,10 +53,10 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
     if not isinstance(p["beta"], np.ndarray):
         ref = _reference(previous, V.SCALAR)
-        kernel = _kernel(V.SCALAR, p, ref, prune=True)
-        out = _choose(V.SCALAR, p, kernel)
-        chosen_points = out.pop("points")
+        out = _solve(V.SCALAR, p, ref)
+        chosen_points = out["points"]
         points = _points_array(chosen_points)
+        found = tuple(out["found"])
     else:
         shape = p["beta"].shape
         given = _reference(previous, V.ARRAY)
@@ -66,12 +66,12 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
             raise ValueError(f"previous must broadcast to the parameters' shape {shape} (with a last axis of 6), "
                              f"got shape {np.shape(previous) if not isinstance(previous, Mapping) else 'a mapping'}"
                              ) from None
-        kernel = chosen_points = None  # recomputed on request: a million elements' candidates are large
+        found = chosen_points = None  # per-solution listings are for scalar input
         out, points = _solve_chunks(p, ref, shape)
     return PaperSolution(
         params=p, status_code=out["status"], unknowns=out["unknowns"], points=points,
         residual=out["residual"], n_solutions=out["n_solutions"], angles_unique=out["angles_unique"],
-        rule=rule, _ref=ref, _given_kernel=kernel, _chosen=out["chosen"], _chosen_points=chosen_points,
+        rule=rule, _ref=ref, _chosen=out["chosen"], _found=found, _chosen_points=chosen_points,
     )
 
 
@@ -83,8 +83,14 @@ CHUNK = 32768
 
 
 def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
+    """:func:`_solve` over arrays of shape ``shape``, block by block on ``WORKERS`` threads.
+
+    A parameter that is one value broadcast to the shape (stride 0, as ``resolve_params``
+    makes every scalar) enters the kernel as a Python float, so what depends on such
+    parameters only is computed once, not per element.
+    """
     size = int(np.prod(shape))
-    flat = {n: a.reshape(-1) for n, a in p.items()}
+    flat = {n: float(a.flat[0]) if size and not any(a.strides) else a.reshape(-1) for n, a in p.items()}
     flat_ref = tuple(r.reshape(-1) for r in ref)
     out = {"status": np.empty(size, np.int8), "n_solutions": np.empty(size, np.int64),
            "chosen": np.empty(size, np.int64), "residual": np.empty(size),
@@ -93,8 +99,8 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
 
     def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
         sl = slice(lo, min(lo + CHUNK, size))
-        pc = {n: a[sl] for n, a in flat.items()}
-        block = _choose(V.ARRAY, pc, _kernel(V.ARRAY, pc, tuple(r[sl] for r in flat_ref)))
+        pc = {n: a[sl] if isinstance(a, np.ndarray) else a for n, a in flat.items()}
+        block = _solve(V.ARRAY, pc, tuple(r[sl] for r in flat_ref))
         for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
             out[key][sl] = block[key]
         for n in UNKNOWNS:
