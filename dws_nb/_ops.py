@@ -29,8 +29,6 @@ class _Scalar:
     floor = staticmethod(math.floor)
     acos = staticmethod(math.acos)
     copysign = staticmethod(math.copysign)
-    maximum = staticmethod(max)
-    minimum = staticmethod(min)
     any = staticmethod(bool)
     is_array = False
 
@@ -49,12 +47,26 @@ class _Scalar:
         return a if cond else b
 
     @staticmethod
-    def and_(a, b, *more):
-        return a and b and all(more)
+    def maximum(a, b):
+        return b if b > a else a  # as the builtin max(a, b), without its generic overhead
 
     @staticmethod
-    def or_(a, *more):
-        return a or any(more)
+    def minimum(a, b):
+        return b if b < a else a
+
+    @staticmethod
+    def and_(*conds):
+        for c in conds:
+            if not c:
+                return False
+        return True
+
+    @staticmethod
+    def or_(*conds):
+        for c in conds:
+            if c:
+                return True
+        return False
 
     @staticmethod
     def not_(cond):

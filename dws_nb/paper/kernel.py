@@ -134,32 +134,18 @@ def _other_rod(b, g) -> tuple:
     return PI - b, g + PI
 
 
-class _Root(NamedTuple):
-    """One root of the upper loop: ``beta_cuc`` shifted towards its domain, whether it
-    is inside, and the tie-rod loop it leads to."""
-
-    b: object
-    inside: object
-    loop_S: _Loop
-
-
-class _Pose(NamedTuple):
-    """One pose ``(i, j)`` (upper-loop root, tie-rod-loop root): whether it assembles
-    (closes both loops and is not the repeat of a double root), the first Euler triples
-    of the upright (``up``) and of the rod (``rod``), and whether each is at gimbal lock."""
-
-    i: int
-    j: int
-    closes: object
-    up: tuple
-    gimbal_up: object
-    rod: tuple
-    gimbal_rod: object
-
-
 class _Poses(NamedTuple):
-    """What :func:`_poses` finds: the upper loop, whether the upright has a steering arm,
-    the two upper-loop roots (:class:`_Root`, None where skipped) and the poses."""
+    """What :func:`_poses` finds.
+
+    ``loop_U``: the upper loop; ``has_arm``: whether the upright has a steering arm;
+    ``roots``: per upper-loop root ``i`` a tuple ``(b, inside, closes, loop_S)`` -
+    ``beta_cuc`` shifted towards its domain, whether it is inside, whether the upper loop
+    assembles there (closes, and is not the repeat of a double root), and the tie-rod
+    loop it leads to - or None where skipped; ``poses``: per pose a tuple
+    ``(i, j, closes, up, gimbal_up, rod, gimbal_rod)`` - the upper-loop and tie-rod-loop
+    roots, whether the pose assembles (closes both loops, not a repeat), the first Euler
+    triples of the upright and of the rod, and whether each is at gimbal lock.
+    """
 
     loop_U: _Loop
     has_arm: object
@@ -167,11 +153,17 @@ class _Poses(NamedTuple):
     poses: list
 
 
+#: Below this a vector's length is taken as zero when it is normalised (units).
+_TINY = 1e-300
+
+
 def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
     """Steps 1-3 for parameters ``p``: the (up to) four poses, in the order ``(i, j)``.
 
-    ``skip`` (Python floats only) leaves out what cannot be a solution: the roots whose
-    ``beta_cuc`` is outside the domain, and the poses that do not assemble.
+    ``skip`` leaves out what cannot be a solution for any element: a root whose
+    ``beta_cuc`` is outside the domain or whose upper loop does not assemble, and a pose
+    that does not assemble.  (For arrays this pays where neighbouring elements agree, as
+    in a sweep.)
     """
     beta = p["beta"]
     cb, sb = o.cos(beta), o.sin(beta)
@@ -190,10 +182,9 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
 
     yS, zS = p["yUprightS"], p["zUprightS"]
     rho_S = o.hypot(yS, zS)
-    has_arm = rho_S > LENGTH_TOL
-    out = _Poses(loop_U, has_arm, [None, None], [])
+    out = _Poses(loop_U, rho_S > LENGTH_TOL, [None, None], [])
     closes_U = loop_U.gap <= CLOSE_TOL
-    if skip and not closes_U:
+    if skip and not o.any(closes_U):
         return out
     distinct_U = loop_U.margin > TOGGLE_TOL
     sign_u = o.where(xUU < 0.0, -1.0, 1.0)
@@ -202,43 +193,45 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     sign_r = o.where(xR < 0.0, -1.0, 1.0)
     for i, (b, cos_b, sin_b) in enumerate(roots_U):
-        (b_dom,), b_in = _represent(o, (b,), 0)
-        pose_U = o.and_(closes_U, distinct_U) if i else closes_U
-        if skip and not (b_in and pose_U):
+        (b,), b_in = _represent(o, (b,), 0)
+        pose_U = (closes_U & distinct_U) if i else closes_U
+        if skip and not o.any(b_in & pose_U):
             continue
         s1, s3 = xU * cos_b, -xU * sin_b
         w0 = c_U[0] + s1 * e1[0] + s3 * e3[0] - P_L[0]
         w1 = c_U[1] + s1 * e1[1] + s3 * e3[1] - P_L[1]
         w2 = c_U[2] + s3 * e3[2] - P_L[2]
-        k = sign_u * o.div(1.0, o.sqrt(w0 * w0 + w1 * w1 + w2 * w2), 0.0)
+        k = sign_u / o.maximum(o.sqrt(w0 * w0 + w1 * w1 + w2 * w2), _TINY)
         u0, u1, u2 = w0 * k, w1 * k, w2 * k  # the upright's x axis
-        use_y = abs(u1) < 0.9  # a helper axis not parallel to u
-        h0, h1, h2 = o.where(use_y, u2, 0.0), o.where(use_y, 0.0, -u2), o.where(use_y, -u0, u1)
-        k = o.div(1.0, o.sqrt(h0 * h0 + h1 * h1 + h2 * h2), 0.0)
+        h0, h1, h2 = o.select(abs(u1) < 0.9, (u2, 0.0, -u0), (0.0, -u2, u1))  # a helper axis, not along u
+        k = 1.0 / o.maximum(o.sqrt(h0 * h0 + h1 * h1 + h2 * h2), _TINY)
         pv = (h0 * k, h1 * k, h2 * k)
         qv = (u1 * pv[2] - u2 * pv[1], u2 * pv[0] - u0 * pv[2], u0 * pv[1] - u1 * pv[0])
         c_S = (P_L[0] + xS * u0, P_L[1] + xS * u1, P_L[2] + xS * u2)
         roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR)
-        out.roots[i] = _Root(b_dom, b_in, loop_S)
-        closes_S = loop_S.gap <= CLOSE_TOL
+        out.roots[i] = (b, b_in, pose_U, loop_S)
+        closes_S = pose_U & (loop_S.gap <= CLOSE_TOL)
+        # rotY(beta)^T of u, pv, qv: the upright's axes in the lower arm's frame
+        ul0, ul2 = u0 * cb - u2 * sb, u0 * sb + u2 * cb
+        pl0, pl2 = pv[0] * cb - pv[2] * sb, pv[0] * sb + pv[2] * cb
+        ql0, ql2 = qv[0] * cb - qv[2] * sb, qv[0] * sb + qv[2] * cb
         for j, (_, cph, sph) in enumerate(roots_S):
-            pose = o.and_(pose_U, closes_S, loop_S.margin > TOGGLE_TOL) if j else o.and_(pose_U, closes_S)
-            if skip and not pose:
+            pose = (closes_S & (loop_S.margin > TOGGLE_TOL)) if j else closes_S
+            if skip and not o.any(pose):
                 continue
             # The steering arm points along g1 = cos phi pv + sin phi qv; the upright's y
-            # and z columns are g1, g2 = u x g1 turned back by the arm's angle l.
+            # and z columns are g1 and u x g1 turned back by the arm's angle l.
             c2, s2 = cos_l * cph + sin_l * sph, cos_l * sph - sin_l * cph
-            y0, y1, y2 = c2 * pv[0] + s2 * qv[0], c2 * pv[1] + s2 * qv[1], c2 * pv[2] + s2 * qv[2]
-            z0, z2 = c2 * qv[0] - s2 * pv[0], c2 * qv[2] - s2 * pv[2]
             # R_u = rotY(beta)^T R_g, the upright in the lower arm's frame (entries used)
-            up, gimbal_up = _euler_zyx(o, u0 * cb - u2 * sb, u1, u0 * sb + u2 * cb, y0 * cb - y2 * sb, y1,
-                                       y0 * sb + y2 * cb, z0 * sb + z2 * cb)
-            r0 = rho_S * (cph * pv[0] + sph * qv[0]) + c_S[0] - t_cr[0]  # UprightS - Rodin
-            r1 = rho_S * (cph * pv[1] + sph * qv[1]) + c_S[1] - t_cr[1]
-            r2 = rho_S * (cph * pv[2] + sph * qv[2]) + c_S[2] - t_cr[2]
-            k = sign_r * o.div(1.0, o.sqrt(r0 * r0 + r1 * r1 + r2 * r2), 0.0)
+            up, gimbal_up = _euler_zyx(o, ul0, u1, ul2, c2 * pl0 + s2 * ql0, c2 * pv[1] + s2 * qv[1],
+                                       c2 * pl2 + s2 * ql2, c2 * ql2 - s2 * pl2)
+            rc, rs = rho_S * cph, rho_S * sph
+            r0 = rc * pv[0] + rs * qv[0] + c_S[0] - t_cr[0]  # UprightS - Rodin
+            r1 = rc * pv[1] + rs * qv[1] + c_S[1] - t_cr[1]
+            r2 = rc * pv[2] + rs * qv[2] + c_S[2] - t_cr[2]
+            k = sign_r / o.maximum(o.sqrt(r0 * r0 + r1 * r1 + r2 * r2), _TINY)
             rod, gimbal_rod = _rod_angles(o, r0 * k, r1 * k, r2 * k)
-            out.poses.append(_Pose(i, j, pose, up, gimbal_up, rod, gimbal_rod))
+            out.poses.append((i, j, pose, up, gimbal_up, rod, gimbal_rod))
     return out
 
 
@@ -252,14 +245,12 @@ _INV_TWO_PI = 1.0 / TWO_PI
 def _represent(o, angles: tuple, at: int) -> tuple[tuple, object]:
     """Shift ``angles`` (the unknowns ``UNKNOWNS[at:]``) by ``2 pi k`` into ``[low, low + 2 pi)``;
     returns them and whether all are inside their domains."""
-    vals, inside = [], True
-    for k, v in enumerate(angles, at):
-        low = _LOWS[k]
-        v = v - TWO_PI * o.floor((v - low) * _INV_TWO_PI)
-        if _HIGHS[k] is not None:
-            inside = o.and_(inside, v <= _HIGHS[k])
-        vals.append(v)
-    return tuple(vals), inside
+    vals = tuple([v - TWO_PI * o.floor((v - low) * _INV_TWO_PI) for v, low in zip(angles, _LOWS[at:])])
+    inside = True
+    for v, high in zip(vals, _HIGHS[at:]):
+        if high is not None:
+            inside = inside & (v <= high)
+    return vals, inside
 
 
 def _distance2(vals: tuple, at: int, ref: tuple):
@@ -272,16 +263,12 @@ def _distance2(vals: tuple, at: int, ref: tuple):
     return cost
 
 
-def _in_range(o, v, k: int):
-    """Whether angle ``v`` (an unnormalised value in ``(-pi, pi]``) is inside unknown ``k``'s range."""
-    return o.and_(v >= _LOWS[k], v <= _HIGHS[k])
-
-
 # --------------------------------------------------------------------------------------
 # Step 4, fast: the one representation per pose that can be in the domain
 # --------------------------------------------------------------------------------------
 
-_GAMMA_LCU, _GAMMA_CR = UNKNOWNS.index("gamma_lcu"), UNKNOWNS.index("gamma_cr")
+_G_LCU = (_LOWS[UNKNOWNS.index("gamma_lcu")], _HIGHS[UNKNOWNS.index("gamma_lcu")])
+_G_CR = (_LOWS[UNKNOWNS.index("gamma_cr")], _HIGHS[UNKNOWNS.index("gamma_cr")])
 _NAN6 = (math.nan,) * 6
 
 
@@ -296,52 +283,49 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
     plus (Python floats only) ``"found"``: every in-domain solution in enumeration order
     as ``(k, unknowns, toggle, gimbal)``.
     """
-    fast = not o.is_array
-    g = _poses(o, p, skip=fast)
-    loop_U = g.loop_U
+    g = _poses(o, p, skip=True)
+    toggle_U = g.loop_U.margin <= TOGGLE_TOL
     # the choice so far: cost, candidate number k, six unknowns, gimbal, tie-rod margin
     state = (math.inf, 0, *_NAN6, False, math.inf)
     n_sol, found = 0, []
-    for pose in g.poses:
-        root = g.roots[pose.i]
-        m = o.not_(_in_range(o, pose.up[2], _GAMMA_LCU))  # only the second triple can be inside
-        n = o.not_(_in_range(o, pose.rod[1], _GAMMA_CR))
-        vals_up, in_up = _represent(o, o.select(m, _other_zyx(*pose.up), pose.up), 1)
-        vals_rod, in_rod = _represent(o, o.select(n, _other_rod(*pose.rod), pose.rod), 4)
-        valid = o.and_(pose.closes, root.inside, in_up, in_rod,
-                       o.not_(o.and_(m, pose.gimbal_up)), o.not_(o.and_(n, pose.gimbal_rod)))
-        d = root.b - ref[0]
+    for i, j, closes, up, gimbal_up, rod, gimbal_rod in g.poses:
+        b, b_in, _, loop_S = g.roots[i]
+        m = (up[2] < _G_LCU[0]) | (up[2] > _G_LCU[1])  # only the second triple can be inside
+        n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
+        vals_up, in_up = _represent(o, o.select(m, _other_zyx(*up), up), 1)
+        vals_rod, in_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4)
+        valid = closes & b_in & in_up & in_rod & o.not_((m & gimbal_up) | (n & gimbal_rod))
+        d = b - ref[0]
         cost = (d * d + _distance2(vals_up, 1, ref)) + _distance2(vals_rod, 4, ref)
-        k = (pose.i * 2 + pose.j) * 4 + m * 2 + n
-        gimbal = o.or_(pose.gimbal_up, pose.gimbal_rod)
-        margin_S = root.loop_S.margin
-        state = o.select(o.and_(valid, cost < state[0]),
-                         (cost, k, root.b, *vals_up, *vals_rod, gimbal, margin_S), state)
+        k = (i * 2 + j) * 4 + m * 2 + n
+        gimbal = gimbal_up | gimbal_rod
+        state = o.select(valid & (cost < state[0]), (cost, k, b, *vals_up, *vals_rod, gimbal, loop_S.margin), state)
         n_sol = n_sol + valid
-        if fast and valid:
-            toggle = loop_U.margin <= TOGGLE_TOL or margin_S <= TOGGLE_TOL
-            found.append((k, (root.b, *vals_up, *vals_rod), toggle, gimbal))
-    loops_S = [r.loop_S for r in g.roots if r is not None]
-    out = _finish(o, p, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, loops_S, state[9]))
+        if not o.is_array and valid:  # one parameter set: list the solution
+            found.append((k, (b, *vals_up, *vals_rod), toggle_U or loop_S.margin <= TOGGLE_TOL, gimbal))
+    out = _finish(o, p, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]))
     out["found"] = found
     return out
 
 
-def _singular(o, p: Mapping, g: _Poses, loops_S: list, margin_S):
-    """Whether a found solution is singular: a loop closes at every angle, the upright has
-    no length or no steering arm, or a loop (the chosen root's tie-rod loop) is at a toggle."""
-    return o.or_(g.loop_U.free, *(loop.free for loop in loops_S), o.not_(g.has_arm),
-                 abs(p["xUprightU"]) <= LENGTH_TOL, g.loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
+def _singular(o, p: Mapping, g: _Poses, margin_S):
+    """Whether a found solution is singular: a loop closes at every angle (the upper loop,
+    or the tie-rod loop of an in-domain root where the upper loop assembles), the upright
+    has no length or no steering arm, or a loop (the chosen root's tie-rod loop) is at a
+    toggle.  ``margin_S`` is the chosen root's tie-rod margin."""
+    free_S = [loop_S.free & inside & closes for _, inside, closes, loop_S in filter(None, g.roots)]
+    return o.or_(g.loop_U.free, *free_S, o.not_(g.has_arm), abs(p["xUprightU"]) <= LENGTH_TOL,
+                 g.loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
 
 
 def _finish(o, p: Mapping, n_sol, chosen, values: tuple, gimbal, singular) -> dict:
     """The result of a choice: status, unknowns (NaN where none), points and residual."""
     found = n_sol > 0
-    unknowns = {name: o.where(found, v, math.nan) for name, v in zip(UNKNOWNS, values)}
+    unknowns = dict(zip(UNKNOWNS, o.select(found, values, _NAN6)))
     pts = _forward(o, p, unknowns)
     return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
             "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
-            "residual": _residual(o, pts), "angles_unique": o.not_(o.and_(gimbal, found))}
+            "residual": _residual(o, pts), "angles_unique": o.not_(gimbal & found)}
 
 
 # --------------------------------------------------------------------------------------
@@ -360,34 +344,33 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
     """
     g = _poses(o, p)
     cands, closes, inside, costs, gimbals = [], [], [], [], []
-    for pose in g.poses:
-        root = g.roots[pose.i]
-        gimbals.append(o.or_(pose.gimbal_up, pose.gimbal_rod))
-        d = root.b - ref[0]
+    for i, _, pose, up, gimbal_up, rod, gimbal_rod in g.poses:
+        b, b_in, _, _ = g.roots[i]
+        gimbals.append(gimbal_up | gimbal_rod)
+        d = b - ref[0]
         cost_b = d * d
-        ups = [_represent(o, up, 1) for up in (pose.up, _other_zyx(*pose.up))]
-        rods = [_represent(o, rod, 4) for rod in (pose.rod, _other_rod(*pose.rod))]
+        ups = [_represent(o, t, 1) for t in (up, _other_zyx(*up))]
+        rods = [_represent(o, t, 4) for t in (rod, _other_rod(*rod))]
         for m, (vals_up, in_up) in enumerate(ups):
-            rep_up = o.and_(pose.closes, o.not_(pose.gimbal_up)) if m else pose.closes
-            in_up = o.and_(root.inside, in_up)
+            rep_up = (pose & o.not_(gimbal_up)) if m else pose
             cost_up = cost_b + _distance2(vals_up, 1, ref)
             for n, (vals_rod, in_rod) in enumerate(rods):
-                cands.append((root.b, *vals_up, *vals_rod))
-                closes.append(o.and_(rep_up, o.not_(pose.gimbal_rod)) if n else rep_up)
-                inside.append(o.and_(in_up, in_rod))
+                cands.append((b, *vals_up, *vals_rod))
+                closes.append((rep_up & o.not_(gimbal_rod)) if n else rep_up)
+                inside.append(b_in & in_up & in_rod)
                 costs.append(cost_up + _distance2(vals_rod, 4, ref))
     return {"ops": o, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
-            "loop_U": g.loop_U, "loops_S": [r.loop_S for r in g.roots], "gimbals": gimbals,
+            "loop_U": g.loop_U, "loops_S": [r[3] for r in g.roots], "gimbals": gimbals,
             "has_arm": g.has_arm, "poses": g}
 
 
 def _choose(o, p: Mapping, k: dict) -> dict:
     """The reference choice among :func:`_kernel`'s candidates: what :func:`_solve` returns."""
-    valid = [o.and_(c, i) for c, i in zip(k["closes"], k["inside"])]
+    valid = [c & i for c, i in zip(k["closes"], k["inside"])]
     chosen = o.argmin_valid(k["costs"], valid)
     margin_S = o.choose(chosen // 8, [loop.margin for loop in k["loops_S"]])
     return _finish(o, p, o.count(valid), chosen, o.pick(chosen, k["cands"]), o.choose(chosen // 4, k["gimbals"]),
-                   _singular(o, p, k["poses"], k["loops_S"], margin_S))
+                   _singular(o, p, k["poses"], margin_S))
 
 
 def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
