@@ -270,3 +270,126 @@ def test_booleans_are_not_numbers():
 def test_a_previous_of_the_wrong_shape_is_named():
     with pytest.raises(ValueError, match=r"previous must broadcast to the parameters' shape \(2,\)"):
         dws_nb.solve_paper(beta=np.array([-0.4, -0.3]), previous=np.zeros((3, 6)))
+
+
+# ---- the fast chooser against the plain 16-candidate reference ------------------------
+
+from dws_nb import _ops  # noqa: E402
+from dws_nb.paper import kernel as _kernel_mod  # noqa: E402
+from dws_nb.paper import solve as _solve_mod  # noqa: E402
+
+
+def _reference_choice(o, params, ref):
+    """The plain reference: every one of the 16 candidates enumerated, tested, chosen."""
+    return _kernel_mod._choose(o, params, _kernel_mod._kernel(o, params, ref))
+
+
+def _random_arrays(rng, n):
+    """``n`` random parameter sets around the baseline, a third each at spreads 5%, 15%, 50%."""
+    spread = np.repeat([0.05, 0.15, 0.5], -(-n // 3))[:n]
+    out = {}
+    for p in paper.PARAMETERS:
+        out[p.name] = np.clip(p.baseline + rng.uniform(-1, 1, n) * (p.high - p.low) * spread, p.low, p.high)
+    return out
+
+
+def _assert_same_choice(fast, ref, unknowns_fast=None):
+    for key in ("status", "n_solutions", "chosen", "angles_unique"):
+        np.testing.assert_array_equal(fast[key], ref[key], err_msg=key)
+    for name in paper.UNKNOWNS:
+        got = fast["unknowns"][name] if unknowns_fast is None else unknowns_fast[name]
+        np.testing.assert_allclose(got, ref["unknowns"][name], atol=1e-12, rtol=0, err_msg=name)
+    np.testing.assert_allclose(fast["residual"], ref["residual"], atol=1e-14, rtol=0)
+
+
+def test_fast_choice_agrees_with_the_full_enumeration_on_100000_random_sets():
+    rng = np.random.default_rng(20261215)
+    n = 100_000
+    P = _random_arrays(rng, n)
+    # half chosen by continuity from a random previous solution, half by the neutral rule
+    prev = np.where(np.arange(n)[:, None] % 2 == 0, rng.uniform(LOWS, HIGHS, (n, 6)), 0.0)
+    ref = _reference_choice(_ops.ARRAY, P, tuple(prev[:, j] for j in range(6)))
+    r = dws_nb.solve_paper(P, previous=prev)  # blocks on threads, as users run it
+    fast = {"status": r.status_code, "n_solutions": r.n_solutions, "chosen": r._chosen,
+            "angles_unique": r.angles_unique, "unknowns": r.unknowns, "residual": r.residual}
+    _assert_same_choice(fast, ref)
+    for name in paper.POINTS:
+        want = np.stack(np.broadcast_arrays(*ref["points"][name], np.zeros(n))[:3], axis=-1)
+        np.testing.assert_allclose(r.points[name], want, atol=1e-14, rtol=0)
+    counts = np.bincount(r.n_solutions)
+    assert counts[0] > 1000 and counts[1] > 1000 and counts[2] > 100  # the cases are all exercised
+    assert set(np.unique(r.status_code)) >= {0, 1}  # ok and infeasible (singular needs exact cases, below)
+    assert np.nanmax(r.residual) < 1e-10
+    # one parameter set at a time (the scalar path): the same choice, and the same solutions listed
+    for k in range(0, n, 97):
+        one = {name: float(v[k]) for name, v in P.items()}
+        got = dws_nb.solve_paper(one, previous=prev[k])
+        want = _kernel_mod._kernel(_ops.SCALAR, one, tuple(float(x) for x in prev[k]))
+        want_choice = _kernel_mod._choose(_ops.SCALAR, one, want)
+        assert got.status_code == want_choice["status"] and got.n_solutions == want_choice["n_solutions"]
+        assert got._chosen == want_choice["chosen"] and got.angles_unique == want_choice["angles_unique"]
+        listed = [c for c, closes, inside in zip(want["cands"], want["closes"], want["inside"]) if closes and inside]
+        assert [tuple(a.unknowns.values()) for a in got.solutions] == listed
+        if got.n_solutions:
+            assert got.residual == want_choice["residual"]
+            assert got.chosen_index == int(np.count_nonzero(got.valid[: got._chosen]))
+
+
+def _toggle_beta():
+    lo, hi = 0.25, 0.4
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if dws_nb.solve_paper(beta=mid).status == "infeasible" else (mid, hi)
+    return lo
+
+
+def test_fast_choice_agrees_with_the_full_enumeration_on_the_singular_cases():
+    base = dws_nb.solve_paper()
+    u = (base.points["UprightU"] - base.points["UprightL"]) / 1.2
+    on_axis = float(np.linalg.norm(base.points["UprightL"] + 0.6 * u - base.points["Rodin"]))
+    cases = [
+        {"beta": _toggle_beta()},  # upper loop at a toggle
+        {"beta": 0.0, "xUprightU": 2.0},  # upright vertical: gimbal lock
+        {"yUprightS": 0.0, "zUprightS": 0.0, "xRodout": on_axis},  # steering point on the upright's axis
+        {"xUprightU": 0.0},  # no upright
+        {"beta": 0.0, "xUprightU": 2.0, "previous": np.full(6, 0.3)},
+    ]
+    statuses = set()
+    for case in cases:
+        case = dict(case)
+        previous = case.pop("previous", None)
+        P = paper.resolve_params(**case)
+        ref = tuple(float(x) for x in previous) if previous is not None else (0.0,) * 6
+        got = dws_nb.solve_paper(P, previous=previous)
+        want = _reference_choice(_ops.SCALAR, P, ref)
+        fast = {"status": got.status_code, "n_solutions": got.n_solutions, "chosen": got._chosen,
+                "angles_unique": got.angles_unique, "residual": got.residual}
+        _assert_same_choice(fast, want, got.unknowns)
+        statuses.add(got.status)
+        # the same cases as arrays (constant parameters broadcast, and as full copies)
+        arr = paper.resolve_params(**{**case, "beta": np.full(3, P["beta"])})
+        for params in (arr, {n: np.array(v) for n, v in arr.items()}):
+            many = dws_nb.solve_paper(params, previous=previous)
+            ref_arr = _reference_choice(_ops.ARRAY, {n: np.array(v) for n, v in arr.items()},
+                                        tuple(np.full(3, x) for x in ref))
+            fast = {"status": many.status_code, "n_solutions": many.n_solutions, "chosen": many._chosen,
+                    "angles_unique": many.angles_unique, "unknowns": many.unknowns, "residual": many.residual}
+            _assert_same_choice(fast, ref_arr)
+            assert many.status[0] == got.status
+    assert {"singular", "ok"} <= statuses
+
+
+def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
+    rng = np.random.default_rng(7)
+    P = _random_arrays(rng, 5000)
+    P["beta"] = np.linspace(-1.2, 0.6, 5000)  # a sweep, so whole blocks skip poses
+    whole = dws_nb.solve_paper(P)
+    monkeypatch.setattr(_solve_mod, "CHUNK", 256)
+    for workers in (1, 2):
+        monkeypatch.setattr(_solve_mod, "WORKERS", workers)
+        blocks = dws_nb.solve_paper(P)
+        np.testing.assert_array_equal(blocks.status_code, whole.status_code)
+        np.testing.assert_array_equal(blocks.n_solutions, whole.n_solutions)
+        for name in paper.UNKNOWNS:
+            np.testing.assert_array_equal(blocks.unknowns[name], whole.unknowns[name])
+        np.testing.assert_array_equal(blocks.points["UprightS"], whole.points["UprightS"])

@@ -417,25 +417,28 @@ def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
     # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
     cB, sB = o.cos(p["beta"]), o.sin(p["beta"])
     R_lca = ((cB, 0.0, sB), (0.0, 1.0, 0.0), (-sB, 0.0, cB))
-    r0, r1, r2 = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
+    (a0, a1, a2), r1, (c0, c1, c2) = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
-    R_cu = (tuple(cB * a + sB * c for a, c in zip(r0, r2)), r1, tuple(cB * c - sB * a for a, c in zip(r0, r2)))
+    R_cu = ((cB * a0 + sB * c0, cB * a1 + sB * c1, cB * a2 + sB * c2), r1,
+            (cB * c0 - sB * a0, cB * c1 - sB * a1, cB * c2 - sB * a2))
     t_cu = (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB)
-    R_rod = _zyx_matrix(o, 0.0, u["beta_cr"], u["gamma_cr"])
+    xUU, xR = p["xUprightU"], p["xRodout"]
+    # the rod's x axis, the first column of rot3D(0, beta_cr, gamma_cr)
+    cbr, sbr = o.cos(u["beta_cr"]), o.sin(u["beta_cr"])
+    cgr, sgr = o.cos(u["gamma_cr"]), o.sin(u["gamma_cr"])
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
-    zero = (0.0, 0.0, 0.0)
     return {
         "UCAinF": t_uca,
         "UCAinR": _apply(R_uca, (0.0, p["yUCAinR"], 0.0), t_uca),
         "UCAout": _apply(R_uca, (p["xUCAout"], p["yUCAout"], 0.0), t_uca),
-        "LCAinF": zero,
+        "LCAinF": (0.0, 0.0, 0.0),
         "LCAinR": _apply(R_lca, (0.0, p["yLCAinR"], 0.0)),
         "LCAout": _apply(R_lca, (p["xLCAout"], p["yLCAout"], 0.0)),
         "UprightL": t_cu,
-        "UprightU": _apply(R_cu, (p["xUprightU"], 0.0, 0.0), t_cu),
+        "UprightU": (R_cu[0][0] * xUU + t_cu[0], r1[0] * xUU + t_cu[1], R_cu[2][0] * xUU + t_cu[2]),
         "UprightS": _apply(R_cu, (p["xUprightS"], p["yUprightS"], p["zUprightS"]), t_cu),
         "Rodin": t_cr,
-        "Rodout": _apply(R_rod, (p["xRodout"], 0.0, 0.0), t_cr),
+        "Rodout": (cgr * cbr * xR + t_cr[0], sgr * cbr * xR + t_cr[1], -sbr * xR + t_cr[2]),
     }
 
 
