@@ -30,6 +30,7 @@ class _Scalar:
     acos = staticmethod(math.acos)
     copysign = staticmethod(math.copysign)
     any = staticmethod(bool)
+    amax = staticmethod(max)  # of several values: as maximum(maximum(a, b), c) ..., NaN kept where first
     is_array = False
 
     @staticmethod
@@ -132,6 +133,13 @@ class _Array:
     def clip1(x):
         """``x`` clipped to ``[-1, 1]``."""
         return np.clip(x, -1.0, 1.0)
+
+    @staticmethod
+    def amax(first, *more):
+        """Elementwise maximum of several arrays."""
+        for x in more:
+            first = np.maximum(first, x)
+        return first
 
     @staticmethod
     def select(cond, a: tuple, b: tuple) -> tuple:

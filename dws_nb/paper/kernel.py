@@ -193,7 +193,8 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     sign_r = o.where(xR < 0.0, -1.0, 1.0)
     for i, (b, cos_b, sin_b) in enumerate(roots_U):
-        (b,), b_in = _represent(o, (b,), 0)
+        b = b - TWO_PI * o.floor((b - _LOWS[0]) * _INV_TWO_PI)  # as _represent((b,), 0)
+        b_in = b <= _HIGHS[0]
         pose_U = (closes_U & distinct_U) if i else closes_U
         if skip and not o.any(b_in & pose_U):
             continue
@@ -245,12 +246,13 @@ _INV_TWO_PI = 1.0 / TWO_PI
 def _represent(o, angles: tuple, at: int) -> tuple[tuple, object]:
     """Shift ``angles`` (the unknowns ``UNKNOWNS[at:]``) by ``2 pi k`` into ``[low, low + 2 pi)``;
     returns them and whether all are inside their domains."""
-    vals = tuple([v - TWO_PI * o.floor((v - low) * _INV_TWO_PI) for v, low in zip(angles, _LOWS[at:])])
-    inside = True
-    for v, high in zip(vals, _HIGHS[at:]):
+    floor, vals, inside = o.floor, [], True
+    for v, low, high in zip(angles, _LOWS[at:], _HIGHS[at:]):
+        v = v - TWO_PI * floor((v - low) * _INV_TWO_PI)
         if high is not None:
             inside = inside & (v <= high)
-    return vals, inside
+        vals.append(v)
+    return tuple(vals), inside
 
 
 def _distance2(vals: tuple, at: int, ref: tuple):
@@ -295,6 +297,8 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         vals_up, in_up = _represent(o, o.select(m, _other_zyx(*up), up), 1)
         vals_rod, in_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4)
         valid = closes & b_in & in_up & in_rod & o.not_((m & gimbal_up) | (n & gimbal_rod))
+        if not o.any(valid):
+            continue
         d = b - ref[0]
         cost = (d * d + _distance2(vals_up, 1, ref)) + _distance2(vals_rod, 4, ref)
         k = (i * 2 + j) * 4 + m * 2 + n
@@ -444,12 +448,9 @@ def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
 
 def _residual(o, pts: Mapping[str, V.Vec]):
     """Max |equation| over equationsU and equationsS (units)."""
-    dU = V.sub(pts["UprightU"], pts["UCAout"])
-    dS = V.sub(pts["UprightS"], pts["Rodout"])
-    out = abs(dU[0])
-    for c in (dU[1], dU[2], dS[0], dS[1], dS[2]):
-        out = o.maximum(out, abs(c))
-    return out
+    (u0, u1, u2), (a0, a1, a2) = pts["UprightU"], pts["UCAout"]
+    (s0, s1, s2), (r0, r1, r2) = pts["UprightS"], pts["Rodout"]
+    return o.amax(abs(u0 - a0), abs(u1 - a1), abs(u2 - a2), abs(s0 - r0), abs(s1 - r1), abs(s2 - r2))
 
 
 def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
