@@ -143,7 +143,15 @@ class _Array:
 
     @staticmethod
     def select(cond, a: tuple, b: tuple) -> tuple:
-        """Per element, the tuple ``a`` where ``cond``, else ``b``, component by component."""
+        """Per element, the tuple ``a`` where ``cond``, else ``b``, component by component
+        (``a`` or ``b`` as they are, without a copy, where ``cond`` is uniform: the common
+        case in a sweep)."""
+        if not isinstance(cond, np.ndarray):
+            return a if cond else b
+        if cond.all():
+            return a
+        if not cond.any():
+            return b
         return tuple(np.where(cond, x, y) for x, y in zip(a, b))
 
     @staticmethod

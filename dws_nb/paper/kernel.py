@@ -76,10 +76,12 @@ def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R):
     Rabs = abs(R)
     loop = _Loop(o.maximum(o.maximum(dmin - Rabs, Rabs - dmax), 0.0), o.minimum(Rabs - dmin, dmax - Rabs),
                  dmax - dmin <= TOGGLE_TOL, Rabs < dmin)
-    x = o.clip1(o.div(R * R - base, rho, 1.0))  # cos of the half angle between the roots
+    zero = rho == 0.0  # no circle about the sphere's centre: both roots at mid = atan2(B, A)
+    safe = o.where(zero, 1.0, rho)
+    x = o.clip1(o.where(zero, 1.0, (R * R - base) / safe))  # cos of the half angle between the roots
     sx = o.sqrt(1.0 - x * x)
     half, mid = o.acos(x), o.atan2(B, A)
-    cm, sm = o.div(A, rho, o.copysign(1.0, A)), o.div(B, rho, 0.0)  # cos mid, sin mid
+    cm, sm = o.where(zero, o.copysign(1.0, A), A / safe), B / safe  # cos mid, sin mid
     cc, ss, sc, cs = cm * x, sm * sx, sm * x, cm * sx
     return ((mid - half, cc + ss, sc - cs), (mid + half, cc - ss, sc + cs)), loop
 
@@ -118,15 +120,16 @@ def _other_zyx(a, b, g) -> tuple:
     return a + PI, PI - b, g + PI
 
 
-def _rod_angles(o, d0, d1, d2):
-    """``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x = d`` (``d`` unit), and gimbal.
+def _rod_angles(o, d0, d1, d2, sign):
+    """``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x`` along ``sign * d`` (``d`` of any
+    length), and gimbal (the rod vertical, to ``GIMBAL_TOL`` of its unit direction).
 
     With the rod vertical, ``gamma_cr`` is free: 0 is returned and the other pair
     (:func:`_other_rod`) is not a different solution.
     """
     horizontal = o.hypot(d0, d1)
-    gimbal = horizontal < GIMBAL_TOL
-    return (o.atan2(-d2, horizontal), o.where(gimbal, 0.0, o.atan2(d1, d0))), gimbal
+    gimbal = horizontal <= GIMBAL_TOL * o.hypot(horizontal, d2)
+    return (o.atan2(-sign * d2, horizontal), o.where(gimbal, 0.0, o.atan2(sign * d1, sign * d0))), gimbal
 
 
 def _other_rod(b, g) -> tuple:
@@ -230,8 +233,7 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
             r0 = rc * pv[0] + rs * qv[0] + c_S[0] - t_cr[0]  # UprightS - Rodin
             r1 = rc * pv[1] + rs * qv[1] + c_S[1] - t_cr[1]
             r2 = rc * pv[2] + rs * qv[2] + c_S[2] - t_cr[2]
-            k = sign_r / o.maximum(o.sqrt(r0 * r0 + r1 * r1 + r2 * r2), _TINY)
-            rod, gimbal_rod = _rod_angles(o, r0 * k, r1 * k, r2 * k)
+            rod, gimbal_rod = _rod_angles(o, r0, r1, r2, sign_r)
             out.poses.append((i, j, pose, up, gimbal_up, rod, gimbal_rod))
     return out
 
@@ -413,14 +415,15 @@ def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
     ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
     cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
     cb, sb = o.cos(u["beta_cuc"]), o.sin(u["beta_cuc"])
-    # ACUCA's rotation rot3DZXY = rotZ(g) rotX(a) rotY(b), row by row
-    R_uca = ((cg * cb - sg * sa * sb, -sg * ca, cg * sb + sg * sa * cb),
-             (sg * cb + cg * sa * sb, cg * ca, sg * sb - cg * sa * cb),
-             (-ca * sb, sa, ca * cb))
+    # ACUCA's rotation rot3DZXY = rotZ(g) rotX(a) rotY(b): its x and y columns (the
+    # upper arm's points have z = 0; UCAinR keeps the x column's 0 * entries, so that it
+    # is NaN with the unknowns, as the matrix product is)
+    x_uca = (cg * cb - sg * sa * sb, sg * cb + cg * sa * sb, -ca * sb)
+    y_uca = (-sg * ca, cg * ca, sa)
     t_uca = (p["txcuc"], p["tycuc"], p["tzcuc"])
+    xU, yU, yR = p["xUCAout"], p["yUCAout"], p["yUCAinR"]
     # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
     cB, sB = o.cos(p["beta"]), o.sin(p["beta"])
-    R_lca = ((cB, 0.0, sB), (0.0, 1.0, 0.0), (-sB, 0.0, cB))
     (a0, a1, a2), r1, (c0, c1, c2) = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
     R_cu = ((cB * a0 + sB * c0, cB * a1 + sB * c1, cB * a2 + sB * c2), r1,
@@ -433,11 +436,11 @@ def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     return {
         "UCAinF": t_uca,
-        "UCAinR": _apply(R_uca, (0.0, p["yUCAinR"], 0.0), t_uca),
-        "UCAout": _apply(R_uca, (p["xUCAout"], p["yUCAout"], 0.0), t_uca),
+        "UCAinR": V.add(V.comb(0.0, x_uca, yR, y_uca), t_uca),
+        "UCAout": V.add(V.comb(xU, x_uca, yU, y_uca), t_uca),
         "LCAinF": (0.0, 0.0, 0.0),
-        "LCAinR": _apply(R_lca, (0.0, p["yLCAinR"], 0.0)),
-        "LCAout": _apply(R_lca, (p["xLCAout"], p["yLCAout"], 0.0)),
+        "LCAinR": (0.0, p["yLCAinR"], 0.0),
+        "LCAout": (p["xLCAout"] * cB, p["yLCAout"], -p["xLCAout"] * sB),
         "UprightL": t_cu,
         "UprightU": (R_cu[0][0] * xUU + t_cu[0], r1[0] * xUU + t_cu[1], R_cu[2][0] * xUU + t_cu[2]),
         "UprightS": _apply(R_cu, (p["xUprightS"], p["yUprightS"], p["zUprightS"]), t_cu),

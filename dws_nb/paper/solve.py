@@ -79,7 +79,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
 WORKERS = os.cpu_count() or 1
 #: Elements solved per block in array mode: blocks that stay in cache run ~10x faster
 #: than whole million-element arrays (32768 measured best here, with two threads).
-CHUNK = 32768
+CHUNK = 8192
 
 
 def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
