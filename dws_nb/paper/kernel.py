@@ -457,8 +457,10 @@ def _residual(o, pts: Mapping[str, V.Vec]):
 
 
 def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
-    """Points of one pose (Python-float components) as arrays ``(3,)``."""
-    return {n: np.array(v) for n, v in pts.items()}
+    """Points of one pose (Python-float components) as read-only arrays ``(3,)`` (rows of one block)."""
+    block = np.array(list(pts.values()), dtype=np.float64)
+    block.flags.writeable = False
+    return dict(zip(pts, block))
 
 
 def _principal(angle):

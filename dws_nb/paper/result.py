@@ -56,7 +56,8 @@ class PaperSolution(StatusMixin):
     params : dict, the resolved Table 2 parameters (floats, or arrays of shape ``S``).
     status_code : 0 ok, 1 infeasible, 2 singular, per element (see ``status``).
     unknowns : dict name -> float or array ``S`` (rad), the chosen solution; NaN where none.
-    points : dict name -> array ``S + (3,)`` (paper axes, units); NaN where none.
+    points : dict name -> array ``S + (3,)`` (paper axes, units); NaN where none.  For
+        scalar input read-only arrays ``(3,)``, packed on first access from the solve's floats.
     residual : float or array ``S``: max |equation| at the chosen solution (units).
     n_solutions : int or array ``S``: the number of solutions inside the domain.
     angles_unique : False where the chosen angles are at gimbal lock (pose exact, angles
@@ -67,7 +68,7 @@ class PaperSolution(StatusMixin):
     params: dict
     status_code: object
     unknowns: dict
-    points: dict[str, Array]
+    _points: dict | None = field(repr=False)  # arrays; None for scalar input (see points)
     residual: object
     n_solutions: object
     angles_unique: object
@@ -76,6 +77,11 @@ class PaperSolution(StatusMixin):
     _chosen: object = field(repr=False)
     _found: tuple | None = field(default=None, repr=False)
     _chosen_points: dict | None = field(default=None, repr=False)
+
+    @cached_property
+    def points(self) -> dict[str, Array]:
+        """Global points of the chosen solution, name -> ``S + (3,)`` (see the class docstring)."""
+        return self._points if self._points is not None else _points_array(self._chosen_points)
 
     @cached_property
     def _kernel(self) -> dict:
@@ -123,7 +129,7 @@ class PaperSolution(StatusMixin):
         return [_message(self, i) for i in np.ndindex(self.shape)]
 
     def _require_scalar(self, what: str) -> None:
-        if self.shape != ():
+        if self._found is None:  # the solve lists solutions for scalar input only
             raise ValueError(f"{what} is for a single parameter set; this result holds shape {self.shape} "
                              "(use all_unknowns, valid and n_solutions)")
 
@@ -177,8 +183,9 @@ class PaperSolution(StatusMixin):
     def _solution(self, k: int, values: tuple, toggle: bool, gimbal: bool) -> Assembly:
         """In-domain candidate ``k`` of a scalar result, as the solve found it, as an :class:`Assembly`."""
         unknowns = dict(zip(UNKNOWNS, values))
-        # the chosen solution's points were computed by the solve already
-        pts = self._chosen_points if k == self._chosen else _forward(V.SCALAR, self.params, unknowns)
+        if k == self._chosen:  # computed by the solve already; the arrays are read-only, so shared
+            return Assembly(unknowns, dict(self.points), self.residual, True, toggle, gimbal)
+        pts = _forward(V.SCALAR, self.params, unknowns)
         return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), True, toggle, gimbal)
 
     def _assembly(self, k: int) -> Assembly:

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
-from .kernel import _candidates, _kernel, _points_array, _solve
+from .kernel import _candidates, _kernel, _solve
 from .model import POINTS, UNKNOWNS, resolve_params
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
 
@@ -54,8 +54,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     if not isinstance(p["beta"], np.ndarray):
         ref = _reference(previous, V.SCALAR)
         out = _solve(V.SCALAR, p, ref)
-        chosen_points = out["points"]
-        points = _points_array(chosen_points)
+        chosen_points, points = out["points"], None  # packed into arrays on first access
         found = tuple(out["found"])
     else:
         shape = p["beta"].shape
@@ -69,7 +68,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
         found = chosen_points = None  # per-solution listings are for scalar input
         out, points = _solve_chunks(p, ref, shape)
     return PaperSolution(
-        params=p, status_code=out["status"], unknowns=out["unknowns"], points=points,
+        params=p, status_code=out["status"], unknowns=out["unknowns"], _points=points,
         residual=out["residual"], n_solutions=out["n_solutions"], angles_unique=out["angles_unique"],
         rule=rule, _ref=ref, _chosen=out["chosen"], _found=found, _chosen_points=chosen_points,
     )
