@@ -74,23 +74,32 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     )
 
 
-#: Threads that solve blocks in parallel in array mode (one per core).
+#: Threads that solve blocks in parallel in array mode (one per core; set it to 1 to stay
+#: on one core, as ``benchmarks/bench_paper.py --workers`` does).
 WORKERS = os.cpu_count() or 1
-#: Elements solved per block in array mode: blocks that stay in cache run ~10x faster
-#: than whole million-element arrays (32768 measured best here, with two threads).
+#: Elements solved per block in array mode: blocks whose temporaries stay in the core's
+#: cache run several times faster than whole million-element arrays (8192 measured best
+#: here; smaller blocks pay numpy's per-call overhead).
 CHUNK = 8192
 
 
 def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
     """:func:`_solve` over arrays of shape ``shape``, block by block on ``WORKERS`` threads.
 
-    A parameter that is one value broadcast to the shape (stride 0, as ``resolve_params``
-    makes every scalar) enters the kernel as a Python float, so what depends on such
-    parameters only is computed once, not per element.
+    A parameter (or reference angle) that is one value broadcast to the shape (stride 0, as
+    ``resolve_params`` makes every scalar) enters the kernel as a Python float, so what
+    depends on such values only is computed once, not per element.
     """
     size = int(np.prod(shape))
-    flat = {n: float(a.flat[0]) if size and not any(a.strides) else a.reshape(-1) for n, a in p.items()}
-    flat_ref = tuple(r.reshape(-1) for r in ref)
+
+    def flat(a: Array):
+        return float(a.flat[0]) if size and not any(a.strides) else a.reshape(-1)
+
+    def block(a, sl: slice):
+        return a[sl] if isinstance(a, np.ndarray) else a
+
+    flat_p = {n: flat(a) for n, a in p.items()}
+    flat_ref = tuple(flat(np.asarray(r)) for r in ref)
     out = {"status": np.empty(size, np.int8), "n_solutions": np.empty(size, np.int64),
            "chosen": np.empty(size, np.int64), "residual": np.empty(size),
            "angles_unique": np.empty(size, bool), "unknowns": {n: np.empty(size) for n in UNKNOWNS}}
@@ -98,13 +107,12 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
 
     def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
         sl = slice(lo, min(lo + CHUNK, size))
-        pc = {n: a[sl] if isinstance(a, np.ndarray) else a for n, a in flat.items()}
-        block = _solve(V.ARRAY, pc, tuple(r[sl] for r in flat_ref))
+        got = _solve(V.ARRAY, {n: block(a, sl) for n, a in flat_p.items()}, tuple(block(r, sl) for r in flat_ref))
         for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
-            out[key][sl] = block[key]
+            out[key][sl] = got[key]
         for n in UNKNOWNS:
-            out["unknowns"][n][sl] = block["unknowns"][n]
-        for n, v in block["points"].items():
+            out["unknowns"][n][sl] = got["unknowns"][n]
+        for n, v in got["points"].items():
             for j in range(3):
                 points[n][j, sl] = v[j]
 
