@@ -29,6 +29,7 @@ A test checks that the two agree on 100,000 random parameter sets and the singul
 
 from __future__ import annotations
 
+from itertools import chain
 import math
 from typing import Mapping, NamedTuple
 
@@ -458,7 +459,7 @@ def _residual(o, pts: Mapping[str, V.Vec]):
 
 def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
     """Points of one pose (Python-float components) as read-only arrays ``(3,)`` (rows of one block)."""
-    block = np.array(list(pts.values()), dtype=np.float64)
+    block = np.fromiter(chain.from_iterable(pts.values()), np.float64, 3 * len(pts)).reshape(-1, 3)
     block.flags.writeable = False
     return dict(zip(pts, block))
 

@@ -9,7 +9,6 @@ student understands.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Mapping
 
 import numpy as np
@@ -25,6 +24,23 @@ Array = NDArray[np.float64]
 # --------------------------------------------------------------------------------------
 # Results
 # --------------------------------------------------------------------------------------
+
+
+class _once:
+    """A property computed on first access and then stored on the instance, like
+    ``functools.cached_property`` but without the lock that Python 3.11 takes on every
+    first access (a microsecond, a tenth of a scalar solve).  The values are pure
+    functions of the result, so two threads computing one at once is harmless."""
+
+    def __init__(self, fn):
+        self.fn, self.name, self.__doc__ = fn, fn.__name__, fn.__doc__
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.fn(obj)
+        return value
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,12 +94,12 @@ class PaperSolution(StatusMixin):
     _found: tuple | None = field(default=None, repr=False)
     _chosen_points: dict | None = field(default=None, repr=False)
 
-    @cached_property
+    @_once
     def points(self) -> dict[str, Array]:
         """Global points of the chosen solution, name -> ``S + (3,)`` (see the class docstring)."""
         return self._points if self._points is not None else _points_array(self._chosen_points)
 
-    @cached_property
+    @_once
     def _kernel(self) -> dict:
         """Every candidate (the reference enumeration), computed on first request: the
         solve itself only picks the in-domain one per pose."""
@@ -99,16 +115,16 @@ class PaperSolution(StatusMixin):
         """``S + (16,)``: which candidates are solutions inside the domain."""
         return self._candidate_arrays[1]
 
-    @cached_property
+    @_once
     def _candidate_arrays(self) -> tuple[Array, NDArray[np.bool_]]:
         return _candidates(self._kernel)
 
-    @cached_property
+    @_once
     def closes(self) -> NDArray[np.bool_]:
         """``S + (16,)``: which candidates close both loops, inside the domain or not."""
         return np.moveaxis(self._kernel["ops"].stack(self._kernel["closes"]), 0, -1)
 
-    @cached_property
+    @_once
     def diagnostics(self) -> dict[str, Array]:
         """Per loop: ``gap_*`` (units it misses by), ``margin_*`` (units to a toggle),
         ``free_*`` (every angle closes it), ``short_*`` (link too short); ``_S`` ones
@@ -133,7 +149,7 @@ class PaperSolution(StatusMixin):
             raise ValueError(f"{what} is for a single parameter set; this result holds shape {self.shape} "
                              "(use all_unknowns, valid and n_solutions)")
 
-    @cached_property
+    @_once
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
         self._require_scalar("solutions")
