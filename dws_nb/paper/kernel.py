@@ -197,7 +197,7 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     sign_r = o.where(xR < 0.0, -1.0, 1.0)
     for i, (b, cos_b, sin_b) in enumerate(roots_U):
-        b = b - TWO_PI * o.floor((b - _LOWS[0]) * _INV_TWO_PI)  # as _represent((b,), 0)
+        b = b - TWO_PI * o.floor((b - _LOWS[0]) * _INV_TWO_PI)  # as _represent does
         b_in = b <= _HIGHS[0]
         pose_U = (closes_U & distinct_U) if i else closes_U
         if skip and not o.any(b_in & pose_U):
@@ -246,26 +246,22 @@ _FULL_TURN = {n for n, high in zip(UNKNOWNS, _HIGHS) if high is None}
 _INV_TWO_PI = 1.0 / TWO_PI
 
 
-def _represent(o, angles: tuple, at: int) -> tuple[tuple, object]:
+_BOUNDS = [tuple(zip(_LOWS[at:], _HIGHS[at:], range(at, 6))) for at in range(6)]
+
+
+def _represent(o, angles: tuple, at: int, ref: tuple) -> tuple[tuple, object, object]:
     """Shift ``angles`` (the unknowns ``UNKNOWNS[at:]``) by ``2 pi k`` into ``[low, low + 2 pi)``;
-    returns them and whether all are inside their domains."""
-    floor, vals, inside = o.floor, [], True
-    for v, low, high in zip(angles, _LOWS[at:], _HIGHS[at:]):
+    returns them, whether all are inside their domains, and their squared distance to the
+    matching entries of ``ref`` (all six reference angles)."""
+    floor, vals, inside, cost = o.floor, [], True, 0.0
+    for v, (low, high, k) in zip(angles, _BOUNDS[at]):
         v = v - TWO_PI * floor((v - low) * _INV_TWO_PI)
         if high is not None:
             inside = inside & (v <= high)
         vals.append(v)
-    return tuple(vals), inside
-
-
-def _distance2(vals: tuple, at: int, ref: tuple):
-    """Squared distance of ``vals`` (the unknowns ``UNKNOWNS[at:]``) to ``ref`` (all six)."""
-    d = vals[0] - ref[at]
-    cost = d * d
-    for k in range(1, len(vals)):
-        d = vals[k] - ref[at + k]
+        d = v - ref[k]
         cost = cost + d * d
-    return cost
+    return tuple(vals), inside, cost
 
 
 # --------------------------------------------------------------------------------------
@@ -297,13 +293,13 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         b, b_in, _, loop_S = g.roots[i]
         m = (up[2] < _G_LCU[0]) | (up[2] > _G_LCU[1])  # only the second triple can be inside
         n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
-        vals_up, in_up = _represent(o, o.select(m, _other_zyx(*up), up), 1)
-        vals_rod, in_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4)
+        vals_up, in_up, cost_up = _represent(o, o.select(m, _other_zyx(*up), up), 1, ref)
+        vals_rod, in_rod, cost_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4, ref)
         valid = closes & b_in & in_up & in_rod & o.not_((m & gimbal_up) | (n & gimbal_rod))
         if not o.any(valid):
             continue
         d = b - ref[0]
-        cost = (d * d + _distance2(vals_up, 1, ref)) + _distance2(vals_rod, 4, ref)
+        cost = (d * d + cost_up) + cost_rod
         k = (i * 2 + j) * 4 + m * 2 + n
         gimbal = gimbal_up | gimbal_rod
         state = o.select(valid & (cost < state[0]), (cost, k, b, *vals_up, *vals_rod, gimbal, loop_S.margin), state)
@@ -356,16 +352,16 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
         gimbals.append(gimbal_up | gimbal_rod)
         d = b - ref[0]
         cost_b = d * d
-        ups = [_represent(o, t, 1) for t in (up, _other_zyx(*up))]
-        rods = [_represent(o, t, 4) for t in (rod, _other_rod(*rod))]
-        for m, (vals_up, in_up) in enumerate(ups):
+        ups = [_represent(o, t, 1, ref) for t in (up, _other_zyx(*up))]
+        rods = [_represent(o, t, 4, ref) for t in (rod, _other_rod(*rod))]
+        for m, (vals_up, in_up, cost_up) in enumerate(ups):
             rep_up = (pose & o.not_(gimbal_up)) if m else pose
-            cost_up = cost_b + _distance2(vals_up, 1, ref)
-            for n, (vals_rod, in_rod) in enumerate(rods):
+            cost_up = cost_b + cost_up
+            for n, (vals_rod, in_rod, cost_rod) in enumerate(rods):
                 cands.append((b, *vals_up, *vals_rod))
                 closes.append((rep_up & o.not_(gimbal_rod)) if n else rep_up)
                 inside.append(b_in & in_up & in_rod)
-                costs.append(cost_up + _distance2(vals_rod, 4, ref))
+                costs.append(cost_up + cost_rod)
     return {"ops": o, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
             "loop_U": g.loop_U, "loops_S": [r[3] for r in g.roots], "gimbals": gimbals,
             "has_arm": g.has_arm, "poses": g}
