@@ -121,16 +121,17 @@ def _other_zyx(a, b, g) -> tuple:
     return a + PI, PI - b, g + PI
 
 
-def _rod_angles(o, d0, d1, d2, sign):
-    """``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x`` along ``sign * d`` (``d`` of any
-    length), and gimbal (the rod vertical, to ``GIMBAL_TOL`` of its unit direction).
+def _rod_angles(o, d: V.Vec):
+    """``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x`` along ``d`` (of any length), and
+    gimbal (the rod vertical, to ``GIMBAL_TOL`` of its unit direction).
 
     With the rod vertical, ``gamma_cr`` is free: 0 is returned and the other pair
     (:func:`_other_rod`) is not a different solution.
     """
+    d0, d1, d2 = d
     horizontal = o.hypot(d0, d1)
     gimbal = horizontal <= GIMBAL_TOL * o.hypot(horizontal, d2)
-    return (o.atan2(-sign * d2, horizontal), o.where(gimbal, 0.0, o.atan2(sign * d1, sign * d0))), gimbal
+    return (o.atan2(-d2, horizontal), o.where(gimbal, 0.0, o.atan2(d1, d0))), gimbal
 
 
 def _other_rod(b, g) -> tuple:
@@ -146,9 +147,10 @@ class _Poses(NamedTuple):
     ``beta_cuc`` shifted towards its domain, whether it is inside, whether the upper loop
     assembles there (closes, and is not the repeat of a double root), and the tie-rod
     loop it leads to - or None where skipped; ``poses``: per pose a tuple
-    ``(i, j, closes, up, gimbal_up, rod, gimbal_rod)`` - the upper-loop and tie-rod-loop
-    roots, whether the pose assembles (closes both loops, not a repeat), the first Euler
-    triples of the upright and of the rod, and whether each is at gimbal lock.
+    ``(i, j, closes, up, gimbal_up, rod)`` - the upper-loop and tie-rod-loop roots,
+    whether the pose assembles (closes both loops, not a repeat), the first Euler triple
+    of the upright, whether it is at gimbal lock, and the rod's direction (a vector along
+    it, from Rodin; :func:`_rod_angles` gives its angles, the consumers' step).
     """
 
     loop_U: _Loop
@@ -234,8 +236,7 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
             r0 = rc * pv[0] + rs * qv[0] + c_S[0] - t_cr[0]  # UprightS - Rodin
             r1 = rc * pv[1] + rs * qv[1] + c_S[1] - t_cr[1]
             r2 = rc * pv[2] + rs * qv[2] + c_S[2] - t_cr[2]
-            rod, gimbal_rod = _rod_angles(o, r0, r1, r2, sign_r)
-            out.poses.append((i, j, pose, up, gimbal_up, rod, gimbal_rod))
+            out.poses.append((i, j, pose, up, gimbal_up, (sign_r * r0, sign_r * r1, sign_r * r2)))
     return out
 
 
@@ -289,13 +290,17 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
     # the choice so far: cost, candidate number k, six unknowns, gimbal, tie-rod margin
     state = (math.inf, 0, *_NAN6, False, math.inf)
     n_sol, found = 0, []
-    for i, j, closes, up, gimbal_up, rod, gimbal_rod in g.poses:
+    for i, j, closes, up, gimbal_up, rod_dir in g.poses:
         b, b_in, _, loop_S = g.roots[i]
         m = (up[2] < _G_LCU[0]) | (up[2] > _G_LCU[1])  # only the second triple can be inside
-        n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
         vals_up, in_up, cost_up = _represent(o, o.select(m, _other_zyx(*up), up), 1, ref)
+        valid = closes & b_in & in_up & o.not_(m & gimbal_up)
+        if not o.any(valid):  # the rod's angles are not needed
+            continue
+        rod, gimbal_rod = _rod_angles(o, rod_dir)
+        n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
         vals_rod, in_rod, cost_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4, ref)
-        valid = closes & b_in & in_up & in_rod & o.not_((m & gimbal_up) | (n & gimbal_rod))
+        valid = valid & in_rod & o.not_(n & gimbal_rod)
         if not o.any(valid):
             continue
         d = b - ref[0]
@@ -347,8 +352,9 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
     """
     g = _poses(o, p)
     cands, closes, inside, costs, gimbals = [], [], [], [], []
-    for i, _, pose, up, gimbal_up, rod, gimbal_rod in g.poses:
+    for i, _, pose, up, gimbal_up, rod_dir in g.poses:
         b, b_in, _, _ = g.roots[i]
+        rod, gimbal_rod = _rod_angles(o, rod_dir)
         gimbals.append(gimbal_up | gimbal_rod)
         d = b - ref[0]
         cost_b = d * d
