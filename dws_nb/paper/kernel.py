@@ -59,13 +59,13 @@ class _Loop(NamedTuple):
     short: object
 
 
-def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R):
+def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R, angles: bool = True):
     """Where ``c + r (cos t e1 + sin t e2)`` meets the sphere ``|x - s| = |R|``.
 
     ``e1, e2`` are orthonormal.  Returns the two roots ``(t, cos t, sin t)`` for
     ``t-, t+`` (when the loop cannot close, both are the angle of nearest approach, which
     is where the loop is drawn broken) and a :class:`_Loop`.  The cosines and sines come
-    from the construction (no trigonometric call).
+    from the construction (no trigonometric call); ``t`` is None unless ``angles``.
     """
     d0, d1, d2 = c[0] - s[0], c[1] - s[1], c[2] - s[2]
     A = 2.0 * r * (d0 * e1[0] + d1 * e1[1] + d2 * e1[2])
@@ -81,10 +81,13 @@ def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R):
     safe = o.where(zero, 1.0, rho)
     x = o.clip1(o.where(zero, 1.0, (R * R - base) / safe))  # cos of the half angle between the roots
     sx = o.sqrt(1.0 - x * x)
-    half, mid = o.acos(x), o.atan2(B, A)
-    cm, sm = o.where(zero, o.copysign(1.0, A), A / safe), B / safe  # cos mid, sin mid
+    cm, sm = o.where(zero, o.copysign(1.0, A), A / safe), B / safe  # cos, sin of mid = atan2(B, A)
     cc, ss, sc, cs = cm * x, sm * sx, sm * x, cm * sx
-    return ((mid - half, cc + ss, sc - cs), (mid + half, cc - ss, sc + cs)), loop
+    t_minus = t_plus = None
+    if angles:
+        half, mid = o.acos(x), o.atan2(B, A)
+        t_minus, t_plus = mid - half, mid + half
+    return ((t_minus, cc + ss, sc - cs), (t_plus, cc - ss, sc + cs)), loop
 
 
 def _lock_alpha_gamma(o, sigma, sign):
@@ -157,6 +160,7 @@ class _Poses(NamedTuple):
     has_arm: object
     roots: list
     poses: list
+    cs_beta: tuple  # (cos beta, sin beta), for the forward kinematics
 
 
 #: Below this a vector's length is taken as zero when it is normalised (units).
@@ -188,7 +192,7 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
 
     yS, zS = p["yUprightS"], p["zUprightS"]
     rho_S = o.hypot(yS, zS)
-    out = _Poses(loop_U, rho_S > LENGTH_TOL, [None, None], [])
+    out = _Poses(loop_U, rho_S > LENGTH_TOL, [None, None], [], (cb, sb))
     closes_U = loop_U.gap <= CLOSE_TOL
     if skip and not o.any(closes_U):
         return out
@@ -215,7 +219,7 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
         pv = (h0 * k, h1 * k, h2 * k)
         qv = (u1 * pv[2] - u2 * pv[1], u2 * pv[0] - u0 * pv[2], u0 * pv[1] - u1 * pv[0])
         c_S = (P_L[0] + xS * u0, P_L[1] + xS * u1, P_L[2] + xS * u2)
-        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR)
+        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR, angles=False)
         out.roots[i] = (b, b_in, pose_U, loop_S)
         closes_S = pose_U & (loop_S.gap <= CLOSE_TOL)
         # rotY(beta)^T of u, pv, qv: the upright's axes in the lower arm's frame
@@ -311,7 +315,7 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         n_sol = n_sol + valid
         if not o.is_array and valid:  # one parameter set: list the solution
             found.append((k, (b, *vals_up, *vals_rod), toggle_U or loop_S.margin <= TOGGLE_TOL, gimbal))
-    out = _finish(o, p, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]))
+    out = _finish(o, p, g, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]))
     out["found"] = found
     return out
 
@@ -326,11 +330,12 @@ def _singular(o, p: Mapping, g: _Poses, margin_S):
                  g.loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
 
 
-def _finish(o, p: Mapping, n_sol, chosen, values: tuple, gimbal, singular) -> dict:
-    """The result of a choice: status, unknowns (NaN where none), points and residual."""
+def _finish(o, p: Mapping, g: _Poses, n_sol, chosen, values: tuple, gimbal, singular) -> dict:
+    """The result of a choice among ``g``'s poses: status, unknowns (NaN where none),
+    points and residual."""
     found = n_sol > 0
     unknowns = dict(zip(UNKNOWNS, o.select(found, values, _NAN6)))
-    pts = _forward(o, p, unknowns)
+    pts = _forward(o, p, unknowns, g.cs_beta)
     return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
             "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
             "residual": _residual(o, pts), "angles_unique": o.not_(gimbal & found)}
@@ -378,7 +383,7 @@ def _choose(o, p: Mapping, k: dict) -> dict:
     valid = [c & i for c, i in zip(k["closes"], k["inside"])]
     chosen = o.argmin_valid(k["costs"], valid)
     margin_S = o.choose(chosen // 8, [loop.margin for loop in k["loops_S"]])
-    return _finish(o, p, o.count(valid), chosen, o.pick(chosen, k["cands"]), o.choose(chosen // 4, k["gimbals"]),
+    return _finish(o, p, k["poses"], o.count(valid), chosen, o.pick(chosen, k["cands"]), o.choose(chosen // 4, k["gimbals"]),
                    _singular(o, p, k["poses"], margin_S))
 
 
@@ -409,11 +414,11 @@ def _apply(R: tuple, v: V.Vec, t: V.Vec = (0.0, 0.0, 0.0)) -> V.Vec:
             g * v[0] + h * v[1] + i * v[2] + t[2])
 
 
-def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
+def _forward(o, p: Mapping, u: Mapping, cs_beta: tuple | None = None) -> dict[str, V.Vec]:
     """The paper's global points (section 3.4) from the six unknowns, in components.
 
     The same chain as :func:`global_points`, written out for speed; a test checks that
-    the two agree.
+    the two agree.  ``cs_beta``: ``(cos beta, sin beta)`` if already known.
     """
     ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
     cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
@@ -426,7 +431,7 @@ def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
     t_uca = (p["txcuc"], p["tycuc"], p["tzcuc"])
     xU, yU, yR = p["xUCAout"], p["yUCAout"], p["yUCAinR"]
     # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
-    cB, sB = o.cos(p["beta"]), o.sin(p["beta"])
+    cB, sB = cs_beta or (o.cos(p["beta"]), o.sin(p["beta"]))
     (a0, a1, a2), r1, (c0, c1, c2) = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
     R_cu = ((cB * a0 + sB * c0, cB * a1 + sB * c1, cB * a2 + sB * c2), r1,
