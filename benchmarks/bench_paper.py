@@ -44,16 +44,17 @@ TARGET_RESIDUAL = 1e-10
 
 
 def _line(label: str, value: str, target: str, met: bool) -> None:
-    print(f"{label:<74s} {value:>16s}   target {target:<12s} {'met' if met else 'NOT MET'}")
+    print(f"{label:<92s} {value:>10s}   target {target:<11s} {'met' if met else 'NOT MET'}")
 
 
-def _best_of(fn, times: int = 3) -> float:
-    best = np.inf
+def _best_of(fn, times: int = 3) -> tuple[float, float]:
+    """Best wall time and best CPU time of this process (all threads) over ``times`` calls (s)."""
+    wall = cpu = np.inf
     for _ in range(times):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+    return wall, cpu
 
 
 def main() -> None:
@@ -100,27 +101,33 @@ def main() -> None:
             worst = max(worst, float(np.max(np.abs(residual(x, float(b))))))
         return (time.perf_counter() - t0) / len(sweep) * 1e6, worst
 
-    def ours_along_sweep() -> float:
+    def ours_along_sweep(every: bool) -> float:
         times, prev = [], None
         for b in sweep:
             t0 = time.perf_counter()
             r = dws_nb.solve_paper(beta=float(b), previous=prev)
-            [(a.unknowns, a.residual, a.points) for a in r.solutions]
+            if every:
+                [(a.unknowns, a.residual, a.points) for a in r.solutions]
+            else:
+                (r.unknowns, r.residual, r.points)
             times.append(time.perf_counter() - t0)
             prev = r.unknowns
         return float(np.median(times)) * 1e6
 
     t_root, worst = warm_root(residual)
-    t_ours = min(ours_along_sweep() for _ in range(3))
+    t_one = min(ours_along_sweep(False) for _ in range(3))
+    t_every = min(ours_along_sweep(True) for _ in range(3))
     t_literal, worst_literal = warm_root(literal)
     print(f"warm-started scipy.optimize.root (hybr), six equations in component form, one solution per call: "
           f"{t_root:.1f} us/solve (max residual {worst:.1e})")
     print(f"warm-started scipy.optimize.root (hybr), the paper's matrix equations (paper.deqs): "
           f"{t_literal:.1f} us/solve (max residual {worst_literal:.1e})")
-    print(f"solve_paper along the same sweep by continuity, every solution with points and residual: "
-          f"{t_ours:.1f} us/solve (median)")
-    _line("speed-up over warm-started scipy root on the component-form equations", f"{t_root / t_ours:.1f}x",
-          f">= {TARGET_VS_ROOT:g}x", t_root / t_ours >= TARGET_VS_ROOT)
+    print(f"solve_paper(previous=...) along the same sweep: chosen solution with points and residual "
+          f"{t_one:.1f} us/solve, every solution's read {t_every:.1f} us/solve (medians)")
+    _line("speed-up over that scipy root, chosen solution (as root gives one)", f"{t_root / t_one:.1f}x",
+          f">= {TARGET_VS_ROOT:g}x", t_root / t_one >= TARGET_VS_ROOT)
+    _line("speed-up over that scipy root, every in-domain solution read", f"{t_root / t_every:.1f}x",
+          f">= {TARGET_VS_ROOT:g}x", t_root / t_every >= TARGET_VS_ROOT)
 
     # 3. vectorised
     beta = np.linspace(-1.2, 0.6, args.n)
@@ -134,14 +141,14 @@ def main() -> None:
         target = TARGET_PER_S_ONE_CORE if workers == 1 else TARGET_PER_S_ALL_CORES
         results = []
         for label, kwargs in ((f"beta sweep of {args.n:,}", {"beta": beta}),
-                              (f"{args.n:,} sets, all 22 parameters random", randoms)):
-            t = _best_of(lambda: results.append(dws_nb.solve_paper(**kwargs)))
+                              (f"{args.n:,} sets, all 22 random", randoms)):
+            t, cpu = _best_of(lambda: results.append(dws_nb.solve_paper(**kwargs)))
             r = results[-1]
             worst = max(worst, float(np.nanmax(r.residual)))
             per_s = args.n / t
-            _line(f"vectorised solve_paper, {label}, {workers} worker{'s' if workers > 1 else ''} "
-                  f"({np.count_nonzero(r.ok) / args.n:.0%} assemble)", f"{per_s / 1e6:.2f}e6/s",
-                  f">= {target / 1e6:g}e6/s", per_s >= target)
+            _line(f"vectorised, {label}, {workers} worker{'s' if workers > 1 else ''} "
+                  f"({np.count_nonzero(r.ok) / args.n:.0%} assemble; CPU {cpu / args.n * 1e9:.0f} ns/solve)",
+                  f"{per_s / 1e6:.2f}e6/s", f">= {target / 1e6:g}e6/s", per_s >= target)
             results.clear()
     _line("max residual of the literal equations over the vectorised solves", f"{worst:.1e}",
           f"<= {TARGET_RESIDUAL:g}", worst <= TARGET_RESIDUAL)
