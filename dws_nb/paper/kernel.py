@@ -249,8 +249,7 @@ _LOWS = tuple(DOMAIN[n][0] - DOMAIN_TOL for n in UNKNOWNS)
 _HIGHS = tuple(None if DOMAIN[n][1] - DOMAIN[n][0] >= TWO_PI else DOMAIN[n][1] + DOMAIN_TOL for n in UNKNOWNS)
 _FULL_TURN = {n for n, high in zip(UNKNOWNS, _HIGHS) if high is None}
 _INV_TWO_PI = 1.0 / TWO_PI
-
-
+#: Per first unknown ``at``: ``(low, high, index)`` of it and the unknowns after it.
 _BOUNDS = [tuple(zip(_LOWS[at:], _HIGHS[at:], range(at, 6))) for at in range(6)]
 
 
