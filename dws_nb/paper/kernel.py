@@ -77,7 +77,9 @@ def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R, angles: bo
     Rabs = abs(R)
     loop = _Loop(o.maximum(o.maximum(dmin - Rabs, Rabs - dmax), 0.0), o.minimum(Rabs - dmin, dmax - Rabs),
                  dmax - dmin <= TOGGLE_TOL, Rabs < dmin)
-    zero = rho == 0.0  # no circle about the sphere's centre: both roots at mid = atan2(B, A)
+    # rho = 0: the whole circle is as far from s (r = 0, or centred on the axis through s);
+    # both roots are then at mid = atan2(B, A), as the division by rho would have it
+    zero = rho == 0.0
     safe = o.where(zero, 1.0, rho)
     x = o.clip1(o.where(zero, 1.0, (R * R - base) / safe))  # cos of the half angle between the roots
     sx = o.sqrt(1.0 - x * x)
