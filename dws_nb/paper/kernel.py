@@ -7,21 +7,31 @@
 3. with the upright's x axis fixed, ``UprightS`` moves on a circle about that axis and
    must lie on the sphere of radius ``|xRodout|`` about the rod's base: a second
    circle/sphere intersection fixes the upright's rotation (two roots);
-4. each of the (up to) four poses is turned into the paper's Euler angles, every
-   representation (ZYX has two per rotation, plus shifts by 2 pi) is kept, and those
-   inside ``cons`` are the solutions NSolve would return.
+4. each of the (up to) four poses is turned into the paper's Euler angles.  ZYX has two
+   representations per rotation (plus shifts by 2 pi); those inside ``cons`` are the
+   solutions NSolve would return.
 
 No iteration is involved, so every in-domain solution is found, and the residual of
-the literal equations is at round-off level.  The kernel is written once over an
-``ops`` namespace (see :mod:`dws_nb._ops`): Python floats for one parameter set, numpy
-arrays for many.
+the literal equations is at round-off level.  Steps 1-3 (:func:`_poses`) are written
+once over an ``ops`` namespace (see :mod:`dws_nb._ops`): Python floats for one
+parameter set, numpy arrays for many.  Step 4 has two consumers of the same poses:
+
+- :func:`_solve` (what :func:`solve_paper` runs): per pose the one representation that
+  can lie in ``cons`` is picked directly (``gamma_lcu`` and ``gamma_cr`` span less than
+  pi, so at most one of each pair is in their range), giving at most one solution per
+  pose; points and residual are computed for the chosen solution only;
+- :func:`_kernel` (the plain reference, and what the per-candidate listings of
+  :class:`PaperSolution` are built from): all 16 candidates, 4 per pose, each shifted
+  towards the domain and tested, with :func:`_choose` choosing among them.
+
+A test checks that the two agree on 100,000 random parameter sets and the singular cases.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from itertools import chain
 import math
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,13 +45,11 @@ from .model import (
 Array = NDArray[np.float64]
 
 # --------------------------------------------------------------------------------------
-# The exact solver.  The kernel is written once over an ``ops`` namespace (see _ops):
-# Python floats for one parameter set, numpy arrays for many.
+# Steps 1-3: the poses.  Vectors are component tuples (see _ops); written out for speed.
 # --------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class _Loop:
+class _Loop(NamedTuple):
     """How one closed loop fares: gap (units, 0 if it closes), margin to a toggle
     (units), whether every angle closes it, whether the link is too short to reach."""
 
@@ -51,28 +59,37 @@ class _Loop:
     short: object
 
 
-def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R):
-    """Angles where ``c + r (cos t e1 + sin t e2)`` meets the sphere ``|x - s| = |R|``.
+def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R, angles: bool = True):
+    """Where ``c + r (cos t e1 + sin t e2)`` meets the sphere ``|x - s| = |R|``.
 
-    ``e1, e2`` are orthonormal.  Returns the two roots ``(t-, t+)`` (when the loop cannot
-    close, both are the angle of nearest approach, which is where the loop is drawn
-    broken) and a :class:`_Loop`.
+    ``e1, e2`` are orthonormal.  Returns the two roots ``(t, cos t, sin t)`` for
+    ``t-, t+`` (when the loop cannot close, both are the angle of nearest approach, which
+    is where the loop is drawn broken) and a :class:`_Loop`.  The cosines and sines come
+    from the construction (no trigonometric call); ``t`` is None unless ``angles``.
     """
-    d = V.sub(c, s)
-    A = 2.0 * r * V.dot(d, e1)
-    B = 2.0 * r * V.dot(d, e2)
-    base = V.dot(d, d) + r * r
+    d0, d1, d2 = c[0] - s[0], c[1] - s[1], c[2] - s[2]
+    A = 2.0 * r * (d0 * e1[0] + d1 * e1[1] + d2 * e1[2])
+    B = 2.0 * r * (d0 * e2[0] + d1 * e2[1] + d2 * e2[2])
+    base = d0 * d0 + d1 * d1 + d2 * d2 + r * r
     rho = o.hypot(A, B)
     dmin = o.sqrt(o.maximum(base - rho, 0.0))
     dmax = o.sqrt(base + rho)
     Rabs = abs(R)
-    loop = _Loop(gap=o.maximum(o.maximum(dmin - Rabs, Rabs - dmax), 0.0),
-                 margin=o.minimum(Rabs - dmin, dmax - Rabs),
-                 free=dmax - dmin <= TOGGLE_TOL,
-                 short=Rabs < dmin)
-    half = o.acos_clip(o.div(R * R - base, rho, 1.0))
-    mid = o.atan2(B, A)
-    return (mid - half, mid + half), loop
+    loop = _Loop(o.maximum(o.maximum(dmin - Rabs, Rabs - dmax), 0.0), o.minimum(Rabs - dmin, dmax - Rabs),
+                 dmax - dmin <= TOGGLE_TOL, Rabs < dmin)
+    # rho = 0: the whole circle is as far from s (r = 0, or centred on the axis through s);
+    # both roots are then at mid = atan2(B, A), as the division by rho would have it
+    zero = rho == 0.0
+    safe = o.where(zero, 1.0, rho)
+    x = o.clip1(o.where(zero, 1.0, (R * R - base) / safe))  # cos of the half angle between the roots
+    sx = o.sqrt(1.0 - x * x)
+    cm, sm = o.where(zero, o.copysign(1.0, A), A / safe), B / safe  # cos, sin of mid = atan2(B, A)
+    cc, ss, sc, cs = cm * x, sm * sx, sm * x, cm * sx
+    t_minus = t_plus = None
+    if angles:
+        half, mid = o.acos(x), o.atan2(B, A)
+        t_minus, t_plus = mid - half, mid + half
+    return ((t_minus, cc + ss, sc - cs), (t_plus, cc - ss, sc + cs)), loop
 
 
 def _lock_alpha_gamma(o, sigma, sign):
@@ -86,150 +103,301 @@ def _lock_alpha_gamma(o, sigma, sign):
 
 
 def _euler_zyx(o, R00, R10, R20, R01, R11, R21, R22):
-    """Both ZYX triples ``(alpha, beta, gamma)`` of ``R = rotZ(g) rotY(b) rotX(a)``.
+    """The first ZYX triple ``(alpha, beta, gamma)`` of ``R = rotZ(g) rotY(b) rotX(a)``, and gimbal.
 
-    Returns ``((a, b, g), (a + pi, pi - b, g + pi), gimbal)``.  At gimbal lock
-    (``cos b = 0``) only ``alpha + gamma`` (``b = -pi/2``) or ``alpha - gamma``
-    (``b = pi/2``) is fixed; the first triple is one valid split and the second is not
-    a different solution (the caller drops it).
+    ``beta`` is in ``[-pi/2, pi/2]``; the other triple is :func:`_other_zyx` of it.  At
+    gimbal lock (``cos b = 0``) only ``alpha + gamma`` (``b = -pi/2``) or
+    ``alpha - gamma`` (``b = pi/2``) is fixed; the triple returned is one valid split and
+    the other triple is not a different solution (the callers drop it).
     """
     sb = -R20
     cb = o.hypot(R21, R22)
     gimbal = cb < GIMBAL_TOL
-    sign = o.where(sb < 0.0, 1.0, -1.0)
-    a_lock, g_lock = _lock_alpha_gamma(o, o.atan2(-sign * R01, R11), sign)
-    a = o.where(gimbal, a_lock, o.atan2(R21, R22))
-    b = o.where(gimbal, -sign * (PI / 2), o.atan2(sb, cb))
-    g = o.where(gimbal, g_lock, o.atan2(R10, R00))
-    return (a, b, g), (a + PI, PI - b, g + PI), gimbal
+    a, b, g = o.atan2(R21, R22), o.atan2(sb, cb), o.atan2(R10, R00)
+    if o.any(gimbal):  # rare: computed only when some element is at gimbal lock
+        sign = o.where(sb < 0.0, 1.0, -1.0)
+        a_lock, g_lock = _lock_alpha_gamma(o, o.atan2(-sign * R01, R11), sign)
+        a, b, g = o.where(gimbal, a_lock, a), o.where(gimbal, -sign * (PI / 2), b), o.where(gimbal, g_lock, g)
+    return (a, b, g), gimbal
+
+
+def _other_zyx(a, b, g) -> tuple:
+    """The second ZYX triple of the rotation that ``(a, b, g)`` represents."""
+    return a + PI, PI - b, g + PI
 
 
 def _rod_angles(o, d: V.Vec):
-    """Both ``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x = d`` (``d`` unit), and gimbal.
+    """``(beta_cr, gamma_cr)`` with ``rot3D(0, b, g) e_x`` along ``d`` (of any length), and
+    gimbal (the rod vertical, to ``GIMBAL_TOL`` of its unit direction).
 
-    With the rod vertical, ``gamma_cr`` is free: 0 is returned and the second pair is
-    not a different solution.
+    With the rod vertical, ``gamma_cr`` is free: 0 is returned and the other pair
+    (:func:`_other_rod`) is not a different solution.
     """
-    horizontal = o.hypot(d[0], d[1])
-    gimbal = horizontal < GIMBAL_TOL
-    b = o.atan2(-d[2], horizontal)
-    g = o.where(gimbal, 0.0, o.atan2(d[1], d[0]))
-    return (b, g), (PI - b, g + PI), gimbal
+    d0, d1, d2 = d
+    horizontal = o.hypot(d0, d1)
+    gimbal = horizontal <= GIMBAL_TOL * o.hypot(horizontal, d2)
+    return (o.atan2(-d2, horizontal), o.where(gimbal, 0.0, o.atan2(d1, d0))), gimbal
 
 
-_LOW = {n: lo - DOMAIN_TOL for n, (lo, _) in DOMAIN.items()}
-_HIGH = {n: hi + DOMAIN_TOL for n, (_, hi) in DOMAIN.items()}
-_FULL_TURN = {n for n in UNKNOWNS if DOMAIN[n][1] - DOMAIN[n][0] >= TWO_PI}
-_INV_TWO_PI = 1.0 / TWO_PI
+def _other_rod(b, g) -> tuple:
+    """The second ``(beta_cr, gamma_cr)`` pointing the rod the same way."""
+    return PI - b, g + PI
 
 
-def _represent(o, angles: tuple, names: tuple, ref: tuple):
-    """Shift ``angles`` towards their domains: the values, whether all are inside, and
-    their squared distance to ``ref``."""
-    vals, cost, inside = [], 0.0, True
-    for name, v, r in zip(names, angles, ref):
-        low = _LOW[name]
-        v = v - TWO_PI * o.floor((v - low) * _INV_TWO_PI)
-        if name not in _FULL_TURN:
-            inside = o.and_(inside, v <= _HIGH[name])
-        vals.append(v)
-        cost = cost + (v - r) * (v - r)
-    return vals, inside, cost
+class _Poses(NamedTuple):
+    """What :func:`_poses` finds.
+
+    ``loop_U``: the upper loop; ``has_arm``: whether the upright has a steering arm;
+    ``roots``: per upper-loop root ``i`` a tuple ``(b, inside, closes, loop_S)`` -
+    ``beta_cuc`` shifted towards its domain, whether it is inside, whether the upper loop
+    assembles there (closes, and is not the repeat of a double root), and the tie-rod
+    loop it leads to - or None where skipped; ``poses``: per pose a tuple
+    ``(i, j, closes, up, gimbal_up, rod)`` - the upper-loop and tie-rod-loop roots,
+    whether the pose assembles (closes both loops, not a repeat), the first Euler triple
+    of the upright, whether it is at gimbal lock, and the rod's direction (a vector along
+    it, from Rodin; :func:`_rod_angles` gives its angles, the consumers' step).
+    """
+
+    loop_U: _Loop
+    has_arm: object
+    roots: list
+    poses: list
+    cs_beta: tuple  # (cos beta, sin beta), for the forward kinematics
 
 
-_NAN6 = (math.nan,) * 6
-_PRUNED_LOOP = _Loop(gap=math.inf, margin=-math.inf, free=False, short=False)
+#: Below this a vector's length is taken as zero when it is normalised (units).
+_TINY = 1e-300
 
 
-def _kernel(o, p: Mapping, ref: tuple, prune: bool = False) -> dict:
-    """Enumerate every assembly of the paper's linkage for parameters ``p``.
+def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
+    """Steps 1-3 for parameters ``p``: the (up to) four poses, in the order ``(i, j)``.
 
-    Candidates are numbered ``k = ((i * 2 + j) * 2 + m) * 2 + n`` over the upper-loop
-    root ``i``, the tie-rod-loop root ``j``, the upright's Euler representation ``m``
-    and the rod's ``n``.  Returns the candidates' unknowns (shifted towards the domain),
-    whether each closes both loops (and is not a repeat), whether it is inside the
-    domain, its squared distance to ``ref``, and the loops' diagnostics.
-
-    ``prune`` (Python floats only) skips the branch of an upper-loop root whose
-    ``beta_cuc`` is outside the domain: its eight candidates are left as NaN, neither
-    closing nor inside, which is all :func:`solve_paper` needs to choose.
+    ``skip`` leaves out what cannot be a solution for any element: a root whose
+    ``beta_cuc`` is outside the domain or whose upper loop does not assemble, and a pose
+    that does not assemble.  (For arrays this pays where neighbouring elements agree, as
+    in a sweep.)
     """
     beta = p["beta"]
     cb, sb = o.cos(beta), o.sin(beta)
     # The upright's base, carried by the lower arm (ACLCA(0, beta, 0, 0, 0, 0)).
-    P_L = (p["txlcu"] * cb, p["tylcu"], -p["txlcu"] * sb)
+    txl = p["txlcu"]
+    P_L = (txl * cb, p["tylcu"], -txl * sb)
 
     # Upper loop: UCAout = t + yUCAout e2 + xUCAout (cos b e1 - sin b e3), with e the
     # columns of rotZ(gamma_cuc) rotX(alpha_cuc), must be |xUprightU| from UprightL.
     ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
     cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
     e1, e2, e3 = (cg, sg, 0.0), (-sg * ca, cg * ca, sa), (sg * sa, -cg * sa, ca)
-    xU, xUU = p["xUCAout"], p["xUprightU"]
-    c_U = V.axpy(p["yUCAout"], e2, (p["txcuc"], p["tycuc"], p["tzcuc"]))
-    roots_U, loop_U = _circle_sphere(o, c_U, e1, V.scale(-1.0, e3), xU, P_L, xUU)
-    sign_u = o.where(xUU < 0.0, -1.0, 1.0)
+    xU, xUU, yU = p["xUCAout"], p["xUprightU"], p["yUCAout"]
+    c_U = (yU * e2[0] + p["txcuc"], yU * e2[1] + p["tycuc"], yU * e2[2] + p["tzcuc"])
+    roots_U, loop_U = _circle_sphere(o, c_U, e1, (-e3[0], -e3[1], -e3[2]), xU, P_L, xUU)
 
-    xS, yS, zS, xR = p["xUprightS"], p["yUprightS"], p["zUprightS"], p["xRodout"]
+    yS, zS = p["yUprightS"], p["zUprightS"]
     rho_S = o.hypot(yS, zS)
-    has_arm = rho_S > LENGTH_TOL
+    out = _Poses(loop_U, rho_S > LENGTH_TOL, [None, None], [], (cb, sb))
+    closes_U = loop_U.gap <= CLOSE_TOL
+    if skip and not o.any(closes_U):
+        return out
+    distinct_U = loop_U.margin > TOGGLE_TOL
+    sign_u = o.where(xUU < 0.0, -1.0, 1.0)
+    xS, xR = p["xUprightS"], p["xRodout"]
     cos_l, sin_l = o.div(yS, rho_S, 1.0), o.div(zS, rho_S, 0.0)
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     sign_r = o.where(xR < 0.0, -1.0, 1.0)
-
-    closes_U = loop_U.gap <= CLOSE_TOL
-    distinct_U = loop_U.margin > TOGGLE_TOL
-    ref_up, ref_rod = ref[1:4], ref[4:6]
-    cands, closes, inside, costs = [], [], [], []
-    loops_S, gimbals = [], []
-    for i, b in enumerate(roots_U):
-        (b_dom,), b_in, cost_b = _represent(o, (b,), UNKNOWNS[:1], ref[:1])
-        if prune and not b_in:
-            loops_S.append(_PRUNED_LOOP)
-            gimbals += [False, False]
-            cands += [_NAN6] * 8
-            closes += [False] * 8
-            inside += [False] * 8
-            costs += [math.inf] * 8
+    for i, (b, cos_b, sin_b) in enumerate(roots_U):
+        b = b - TWO_PI * o.floor((b - _LOWS[0]) * _INV_TWO_PI)  # as _represent does
+        b_in = b <= _HIGHS[0]
+        pose_U = (closes_U & distinct_U) if i else closes_U
+        if skip and not o.any(b_in & pose_U):
             continue
-        U = V.add(c_U, V.comb(xU * o.cos(b), e1, -xU * o.sin(b), e3))
-        u = V.scale(sign_u, V.unit(o, V.sub(U, P_L)))  # the upright's x axis
-        use_y = abs(u[1]) < 0.9  # a helper axis not parallel to u
-        pv = V.unit(o, (o.where(use_y, u[2], 0.0), o.where(use_y, 0.0, -u[2]), o.where(use_y, -u[0], u[1])))
-        qv = V.cross(u, pv)
-        c_S = V.axpy(xS, u, P_L)
-        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR)
-        loops_S.append(loop_S)
-        pose_U = o.and_(closes_U, distinct_U) if i else closes_U
-        for j, phi in enumerate(roots_S):
-            cph, sph = o.cos(phi), o.sin(phi)
-            g1 = V.comb(cph, pv, sph, qv)  # where the steering arm's direction goes
-            g2 = V.comb(cph, qv, -sph, pv)
-            col_y = V.comb(cos_l, g1, -sin_l, g2)
-            col_z = V.comb(sin_l, g1, cos_l, g2)
+        s1, s3 = xU * cos_b, -xU * sin_b
+        w0 = c_U[0] + s1 * e1[0] + s3 * e3[0] - P_L[0]
+        w1 = c_U[1] + s1 * e1[1] + s3 * e3[1] - P_L[1]
+        w2 = c_U[2] + s3 * e3[2] - P_L[2]
+        k = sign_u / o.maximum(o.sqrt(w0 * w0 + w1 * w1 + w2 * w2), _TINY)
+        u0, u1, u2 = w0 * k, w1 * k, w2 * k  # the upright's x axis
+        h0, h1, h2 = o.select(abs(u1) < 0.9, (u2, 0.0, -u0), (0.0, -u2, u1))  # a helper axis, not along u
+        k = 1.0 / o.maximum(o.sqrt(h0 * h0 + h1 * h1 + h2 * h2), _TINY)
+        pv = (h0 * k, h1 * k, h2 * k)
+        qv = (u1 * pv[2] - u2 * pv[1], u2 * pv[0] - u0 * pv[2], u0 * pv[1] - u1 * pv[0])
+        c_S = (P_L[0] + xS * u0, P_L[1] + xS * u1, P_L[2] + xS * u2)
+        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR, angles=False)
+        out.roots[i] = (b, b_in, pose_U, loop_S)
+        closes_S = pose_U & (loop_S.gap <= CLOSE_TOL)
+        # rotY(beta)^T of u, pv, qv: the upright's axes in the lower arm's frame
+        ul0, ul2 = u0 * cb - u2 * sb, u0 * sb + u2 * cb
+        pl0, pl2 = pv[0] * cb - pv[2] * sb, pv[0] * sb + pv[2] * cb
+        ql0, ql2 = qv[0] * cb - qv[2] * sb, qv[0] * sb + qv[2] * cb
+        for j, (_, cph, sph) in enumerate(roots_S):
+            pose = (closes_S & (loop_S.margin > TOGGLE_TOL)) if j else closes_S
+            if skip and not o.any(pose):
+                continue
+            # The steering arm points along g1 = cos phi pv + sin phi qv; the upright's y
+            # and z columns are g1 and u x g1 turned back by the arm's angle l.
+            c2, s2 = cos_l * cph + sin_l * sph, cos_l * sph - sin_l * cph
             # R_u = rotY(beta)^T R_g, the upright in the lower arm's frame (entries used)
-            R00, R10, R20 = u[0] * cb - u[2] * sb, u[1], u[0] * sb + u[2] * cb
-            R01, R11, R21 = col_y[0] * cb - col_y[2] * sb, col_y[1], col_y[0] * sb + col_y[2] * cb
-            R22 = col_z[0] * sb + col_z[2] * cb
-            up1, up2, gimbal_up = _euler_zyx(o, R00, R10, R20, R01, R11, R21, R22)
-            S = V.axpy(rho_S, g1, c_S)
-            rod1, rod2, gimbal_rod = _rod_angles(o, V.scale(sign_r, V.unit(o, V.sub(S, t_cr))))
-            gimbals.append(o.or_(gimbal_up, gimbal_rod))
-            pose = o.and_(pose_U, loop_S.gap <= CLOSE_TOL)
-            if j:
-                pose = o.and_(pose, loop_S.margin > TOGGLE_TOL)
-            ups = [_represent(o, up, UNKNOWNS[1:4], ref_up) for up in (up1, up2)]
-            rods = [_represent(o, rod, UNKNOWNS[4:6], ref_rod) for rod in (rod1, rod2)]
-            for m, (vals_up, in_up, cost_up) in enumerate(ups):
-                rep_up = o.and_(pose, o.not_(gimbal_up)) if m else pose
-                in_up = o.and_(b_in, in_up)
-                cost_up = cost_b + cost_up
-                for n, (vals_rod, in_rod, cost_rod) in enumerate(rods):
-                    cands.append((b_dom, *vals_up, *vals_rod))
-                    closes.append(o.and_(rep_up, o.not_(gimbal_rod)) if n else rep_up)
-                    inside.append(o.and_(in_up, in_rod))
-                    costs.append(cost_up + cost_rod)
-    return {"ops": o, "pruned": prune, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
-            "loop_U": loop_U, "loops_S": loops_S, "gimbals": gimbals, "has_arm": has_arm}
+            up, gimbal_up = _euler_zyx(o, ul0, u1, ul2, c2 * pl0 + s2 * ql0, c2 * pv[1] + s2 * qv[1],
+                                       c2 * pl2 + s2 * ql2, c2 * ql2 - s2 * pl2)
+            rc, rs = rho_S * cph, rho_S * sph
+            r0 = rc * pv[0] + rs * qv[0] + c_S[0] - t_cr[0]  # UprightS - Rodin
+            r1 = rc * pv[1] + rs * qv[1] + c_S[1] - t_cr[1]
+            r2 = rc * pv[2] + rs * qv[2] + c_S[2] - t_cr[2]
+            out.poses.append((i, j, pose, up, gimbal_up, (sign_r * r0, sign_r * r1, sign_r * r2)))
+    return out
+
+
+_LOWS = tuple(DOMAIN[n][0] - DOMAIN_TOL for n in UNKNOWNS)
+#: Upper bounds (with the tolerance), None for the unknowns whose range is a full turn.
+_HIGHS = tuple(None if DOMAIN[n][1] - DOMAIN[n][0] >= TWO_PI else DOMAIN[n][1] + DOMAIN_TOL for n in UNKNOWNS)
+_FULL_TURN = {n for n, high in zip(UNKNOWNS, _HIGHS) if high is None}
+_INV_TWO_PI = 1.0 / TWO_PI
+#: Per first unknown ``at``: ``(low, high, index)`` of it and the unknowns after it.
+_BOUNDS = [tuple(zip(_LOWS[at:], _HIGHS[at:], range(at, 6))) for at in range(6)]
+
+
+def _represent(o, angles: tuple, at: int, ref: tuple) -> tuple[tuple, object, object]:
+    """Shift ``angles`` (the unknowns ``UNKNOWNS[at:]``) by ``2 pi k`` into ``[low, low + 2 pi)``;
+    returns them, whether all are inside their domains, and their squared distance to the
+    matching entries of ``ref`` (all six reference angles)."""
+    floor, vals, inside, cost = o.floor, [], True, 0.0
+    for v, (low, high, k) in zip(angles, _BOUNDS[at]):
+        v = v - TWO_PI * floor((v - low) * _INV_TWO_PI)
+        if high is not None:
+            inside = inside & (v <= high)
+        vals.append(v)
+        d = v - ref[k]
+        cost = cost + d * d
+    return tuple(vals), inside, cost
+
+
+# --------------------------------------------------------------------------------------
+# Step 4, fast: the one representation per pose that can be in the domain
+# --------------------------------------------------------------------------------------
+
+_G_LCU = (_LOWS[UNKNOWNS.index("gamma_lcu")], _HIGHS[UNKNOWNS.index("gamma_lcu")])
+_G_CR = (_LOWS[UNKNOWNS.index("gamma_cr")], _HIGHS[UNKNOWNS.index("gamma_cr")])
+_NAN6 = (math.nan,) * 6
+
+
+def _solve(o, p: Mapping, ref: tuple) -> dict:
+    """The chosen solution for parameters ``p`` (Python floats or arrays) and reference ``ref``.
+
+    Per pose, ``gamma_lcu`` of the upright's first Euler triple decides which triple can
+    be in the domain (if the first's ``gamma`` is in ``[-1, 1]`` the second's, shifted by
+    pi, is not; if it is not, only the second can be), and ``gamma_cr`` likewise for the
+    rod; that one candidate is shifted and tested exactly as :func:`_kernel` does, so
+    values, costs and the choice agree bit for bit.  Returns what :func:`_finish` does,
+    plus (Python floats only) ``"found"``: every in-domain solution in enumeration order
+    as ``(k, unknowns, toggle, gimbal)``.
+    """
+    g = _poses(o, p, skip=True)
+    toggle_U = g.loop_U.margin <= TOGGLE_TOL
+    # the choice so far: cost, candidate number k, six unknowns, gimbal, tie-rod margin
+    state = (math.inf, 0, *_NAN6, False, math.inf)
+    n_sol, found = 0, []
+    for i, j, closes, up, gimbal_up, rod_dir in g.poses:
+        b, b_in, _, loop_S = g.roots[i]
+        m = (up[2] < _G_LCU[0]) | (up[2] > _G_LCU[1])  # only the second triple can be inside
+        vals_up, in_up, cost_up = _represent(o, o.select(m, _other_zyx(*up), up), 1, ref)
+        valid = closes & b_in & in_up & o.not_(m & gimbal_up)
+        if not o.any(valid):  # the rod's angles are not needed
+            continue
+        rod, gimbal_rod = _rod_angles(o, rod_dir)
+        n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
+        vals_rod, in_rod, cost_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4, ref)
+        valid = valid & in_rod & o.not_(n & gimbal_rod)
+        if not o.any(valid):
+            continue
+        d = b - ref[0]
+        cost = (d * d + cost_up) + cost_rod
+        k = (i * 2 + j) * 4 + m * 2 + n
+        gimbal = gimbal_up | gimbal_rod
+        state = o.select(valid & (cost < state[0]), (cost, k, b, *vals_up, *vals_rod, gimbal, loop_S.margin), state)
+        n_sol = n_sol + valid
+        if not o.is_array and valid:  # one parameter set: list the solution
+            found.append((k, (b, *vals_up, *vals_rod), toggle_U or loop_S.margin <= TOGGLE_TOL, gimbal))
+    out = _finish(o, p, g, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]))
+    out["found"] = found
+    return out
+
+
+def _singular(o, p: Mapping, g: _Poses, margin_S):
+    """Whether a found solution is singular: a loop closes at every angle (the upper loop,
+    or the tie-rod loop of an in-domain root where the upper loop assembles), the upright
+    has no length or no steering arm, or a loop (the chosen root's tie-rod loop) is at a
+    toggle.  ``margin_S`` is the chosen root's tie-rod margin."""
+    free_S = [loop_S.free & inside & closes for _, inside, closes, loop_S in filter(None, g.roots)]
+    return o.or_(g.loop_U.free, *free_S, o.not_(g.has_arm), abs(p["xUprightU"]) <= LENGTH_TOL,
+                 g.loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
+
+
+def _finish(o, p: Mapping, g: _Poses, n_sol, chosen, values: tuple, gimbal, singular) -> dict:
+    """The result of a choice among ``g``'s poses: status, unknowns (NaN where none),
+    points and residual."""
+    found = n_sol > 0
+    unknowns = dict(zip(UNKNOWNS, o.select(found, values, _NAN6)))
+    pts = _forward(o, p, unknowns, g.cs_beta)
+    return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
+            "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
+            "residual": _residual(o, pts), "angles_unique": o.not_(gimbal & found)}
+
+
+# --------------------------------------------------------------------------------------
+# Step 4, reference: every candidate
+# --------------------------------------------------------------------------------------
+
+
+def _kernel(o, p: Mapping, ref: tuple) -> dict:
+    """Enumerate every assembly candidate of the paper's linkage for parameters ``p``.
+
+    Candidates are numbered ``k = ((i * 2 + j) * 2 + m) * 2 + n`` over the upper-loop
+    root ``i``, the tie-rod-loop root ``j``, the upright's Euler representation ``m``
+    and the rod's ``n``.  Returns the candidates' unknowns (shifted towards the domain),
+    whether each closes both loops (and is not a repeat), whether it is inside the
+    domain, its squared distance to ``ref``, and the loops' diagnostics.
+    """
+    g = _poses(o, p)
+    cands, closes, inside, costs, gimbals = [], [], [], [], []
+    for i, _, pose, up, gimbal_up, rod_dir in g.poses:
+        b, b_in, _, _ = g.roots[i]
+        rod, gimbal_rod = _rod_angles(o, rod_dir)
+        gimbals.append(gimbal_up | gimbal_rod)
+        d = b - ref[0]
+        cost_b = d * d
+        ups = [_represent(o, t, 1, ref) for t in (up, _other_zyx(*up))]
+        rods = [_represent(o, t, 4, ref) for t in (rod, _other_rod(*rod))]
+        for m, (vals_up, in_up, cost_up) in enumerate(ups):
+            rep_up = (pose & o.not_(gimbal_up)) if m else pose
+            cost_up = cost_b + cost_up
+            for n, (vals_rod, in_rod, cost_rod) in enumerate(rods):
+                cands.append((b, *vals_up, *vals_rod))
+                closes.append((rep_up & o.not_(gimbal_rod)) if n else rep_up)
+                inside.append(b_in & in_up & in_rod)
+                costs.append(cost_up + cost_rod)
+    return {"ops": o, "cands": cands, "closes": closes, "inside": inside, "costs": costs,
+            "loop_U": g.loop_U, "loops_S": [r[3] for r in g.roots], "gimbals": gimbals,
+            "has_arm": g.has_arm, "poses": g}
+
+
+def _choose(o, p: Mapping, k: dict) -> dict:
+    """The reference choice among :func:`_kernel`'s candidates: what :func:`_solve` returns."""
+    valid = [c & i for c, i in zip(k["closes"], k["inside"])]
+    chosen = o.argmin_valid(k["costs"], valid)
+    margin_S = o.choose(chosen // 8, [loop.margin for loop in k["loops_S"]])
+    return _finish(o, p, k["poses"], o.count(valid), chosen, o.pick(chosen, k["cands"]), o.choose(chosen // 4, k["gimbals"]),
+                   _singular(o, p, k["poses"], margin_S))
+
+
+def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
+    """A kernel's candidates as arrays: unknowns ``S + (16, 6)`` and in-domain solutions ``S + (16,)``."""
+    stack = k["ops"].stack
+    cands = np.moveaxis(np.array([stack(c) for c in k["cands"]], dtype=np.float64), (0, 1), (-2, -1))
+    return cands, np.moveaxis(stack(k["closes"]) & stack(k["inside"]), 0, -1)
+
+
+# --------------------------------------------------------------------------------------
+# Forward kinematics and the residual of the literal equations
+# --------------------------------------------------------------------------------------
 
 
 def _zyx_matrix(o, a, b, g) -> tuple:
@@ -247,84 +415,61 @@ def _apply(R: tuple, v: V.Vec, t: V.Vec = (0.0, 0.0, 0.0)) -> V.Vec:
             g * v[0] + h * v[1] + i * v[2] + t[2])
 
 
-def _forward(o, p: Mapping, u: Mapping) -> dict[str, V.Vec]:
+def _forward(o, p: Mapping, u: Mapping, cs_beta: tuple | None = None) -> dict[str, V.Vec]:
     """The paper's global points (section 3.4) from the six unknowns, in components.
 
     The same chain as :func:`global_points`, written out for speed; a test checks that
-    the two agree.
+    the two agree.  ``cs_beta``: ``(cos beta, sin beta)`` if already known.
     """
     ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
     cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
     cb, sb = o.cos(u["beta_cuc"]), o.sin(u["beta_cuc"])
-    # ACUCA's rotation rot3DZXY = rotZ(g) rotX(a) rotY(b), row by row
-    R_uca = ((cg * cb - sg * sa * sb, -sg * ca, cg * sb + sg * sa * cb),
-             (sg * cb + cg * sa * sb, cg * ca, sg * sb - cg * sa * cb),
-             (-ca * sb, sa, ca * cb))
+    # ACUCA's rotation rot3DZXY = rotZ(g) rotX(a) rotY(b): its x and y columns (the
+    # upper arm's points have z = 0; UCAinR keeps the x column's 0 * entries, so that it
+    # is NaN with the unknowns, as the matrix product is)
+    x_uca = (cg * cb - sg * sa * sb, sg * cb + cg * sa * sb, -ca * sb)
+    y_uca = (-sg * ca, cg * ca, sa)
     t_uca = (p["txcuc"], p["tycuc"], p["tzcuc"])
+    xU, yU, yR = p["xUCAout"], p["yUCAout"], p["yUCAinR"]
     # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
-    cB, sB = o.cos(p["beta"]), o.sin(p["beta"])
-    R_lca = ((cB, 0.0, sB), (0.0, 1.0, 0.0), (-sB, 0.0, cB))
-    r0, r1, r2 = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
+    cB, sB = cs_beta or (o.cos(p["beta"]), o.sin(p["beta"]))
+    (a0, a1, a2), r1, (c0, c1, c2) = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
-    R_cu = (tuple(cB * a + sB * c for a, c in zip(r0, r2)), r1, tuple(cB * c - sB * a for a, c in zip(r0, r2)))
+    R_cu = ((cB * a0 + sB * c0, cB * a1 + sB * c1, cB * a2 + sB * c2), r1,
+            (cB * c0 - sB * a0, cB * c1 - sB * a1, cB * c2 - sB * a2))
     t_cu = (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB)
-    R_rod = _zyx_matrix(o, 0.0, u["beta_cr"], u["gamma_cr"])
+    xUU, xR = p["xUprightU"], p["xRodout"]
+    # the rod's x axis, the first column of rot3D(0, beta_cr, gamma_cr)
+    cbr, sbr = o.cos(u["beta_cr"]), o.sin(u["beta_cr"])
+    cgr, sgr = o.cos(u["gamma_cr"]), o.sin(u["gamma_cr"])
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
-    zero = (0.0, 0.0, 0.0)
     return {
         "UCAinF": t_uca,
-        "UCAinR": _apply(R_uca, (0.0, p["yUCAinR"], 0.0), t_uca),
-        "UCAout": _apply(R_uca, (p["xUCAout"], p["yUCAout"], 0.0), t_uca),
-        "LCAinF": zero,
-        "LCAinR": _apply(R_lca, (0.0, p["yLCAinR"], 0.0)),
-        "LCAout": _apply(R_lca, (p["xLCAout"], p["yLCAout"], 0.0)),
+        "UCAinR": V.add(V.comb(0.0, x_uca, yR, y_uca), t_uca),
+        "UCAout": V.add(V.comb(xU, x_uca, yU, y_uca), t_uca),
+        "LCAinF": (0.0, 0.0, 0.0),
+        "LCAinR": (0.0, p["yLCAinR"], 0.0),
+        "LCAout": (p["xLCAout"] * cB, p["yLCAout"], -p["xLCAout"] * sB),
         "UprightL": t_cu,
-        "UprightU": _apply(R_cu, (p["xUprightU"], 0.0, 0.0), t_cu),
+        "UprightU": (R_cu[0][0] * xUU + t_cu[0], r1[0] * xUU + t_cu[1], R_cu[2][0] * xUU + t_cu[2]),
         "UprightS": _apply(R_cu, (p["xUprightS"], p["yUprightS"], p["zUprightS"]), t_cu),
         "Rodin": t_cr,
-        "Rodout": _apply(R_rod, (p["xRodout"], 0.0, 0.0), t_cr),
+        "Rodout": (cgr * cbr * xR + t_cr[0], sgr * cbr * xR + t_cr[1], -sbr * xR + t_cr[2]),
     }
 
 
 def _residual(o, pts: Mapping[str, V.Vec]):
     """Max |equation| over equationsU and equationsS (units)."""
-    dU = V.sub(pts["UprightU"], pts["UCAout"])
-    dS = V.sub(pts["UprightS"], pts["Rodout"])
-    out = abs(dU[0])
-    for c in (dU[1], dU[2], dS[0], dS[1], dS[2]):
-        out = o.maximum(out, abs(c))
-    return out
-
+    (u0, u1, u2), (a0, a1, a2) = pts["UprightU"], pts["UCAout"]
+    (s0, s1, s2), (r0, r1, r2) = pts["UprightS"], pts["Rodout"]
+    return o.amax(abs(u0 - a0), abs(u1 - a1), abs(u2 - a2), abs(s0 - r0), abs(s1 - r1), abs(s2 - r2))
 
 
 def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
-    """Points of one pose (Python-float components) as arrays ``(3,)``."""
-    return {n: np.array(v) for n, v in pts.items()}
-
-
-def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
-    """A kernel's candidates as arrays: unknowns ``S + (16, 6)`` and in-domain solutions ``S + (16,)``."""
-    stack = k["ops"].stack
-    cands = np.moveaxis(np.array([stack(c) for c in k["cands"]], dtype=np.float64), (0, 1), (-2, -1))
-    return cands, np.moveaxis(stack(k["closes"]) & stack(k["inside"]), 0, -1)
-
-
-def _choose(o, p: Mapping, k: dict) -> dict:
-    """From the kernel's candidates: the chosen solution, its status, points, residual."""
-    valid = [o.and_(c, i) for c, i in zip(k["closes"], k["inside"])]
-    chosen = o.argmin_valid(k["costs"], valid)
-    n_sol = o.count(valid)
-    found = n_sol > 0
-    unknowns = {name: o.where(found, v, math.nan) for name, v in zip(UNKNOWNS, o.pick(chosen, k["cands"]))}
-    loop_U = k["loop_U"]
-    margin_S = o.choose(chosen // 8, [l.margin for l in k["loops_S"]])
-    gimbal = o.choose(chosen // 4, k["gimbals"])
-    singular = o.or_(loop_U.free, *(l.free for l in k["loops_S"]), o.not_(k["has_arm"]),
-                     abs(p["xUprightU"]) <= LENGTH_TOL, loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
-    pts = _forward(o, p, unknowns)
-    return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
-            "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
-            "residual": _residual(o, pts), "angles_unique": o.not_(o.and_(gimbal, found))}
+    """Points of one pose (Python-float components) as read-only arrays ``(3,)`` (rows of one block)."""
+    block = np.fromiter(chain.from_iterable(pts.values()), np.float64, 3 * len(pts)).reshape(-1, 3)
+    block.flags.writeable = False
+    return dict(zip(pts, block))
 
 
 def _principal(angle):

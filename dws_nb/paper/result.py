@@ -9,7 +9,6 @@ student understands.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Mapping
 
 import numpy as np
@@ -25,6 +24,23 @@ Array = NDArray[np.float64]
 # --------------------------------------------------------------------------------------
 # Results
 # --------------------------------------------------------------------------------------
+
+
+class _once:
+    """A property computed on first access and then stored on the instance, like
+    ``functools.cached_property`` but without the lock that Python 3.11 takes on every
+    first access (a microsecond, a tenth of a scalar solve).  The values are pure
+    functions of the result, so two threads computing one at once is harmless."""
+
+    def __init__(self, fn):
+        self.fn, self.name, self.__doc__ = fn, fn.__name__, fn.__doc__
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.fn(obj)
+        return value
+
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,7 +72,8 @@ class PaperSolution(StatusMixin):
     params : dict, the resolved Table 2 parameters (floats, or arrays of shape ``S``).
     status_code : 0 ok, 1 infeasible, 2 singular, per element (see ``status``).
     unknowns : dict name -> float or array ``S`` (rad), the chosen solution; NaN where none.
-    points : dict name -> array ``S + (3,)`` (paper axes, units); NaN where none.
+    points : dict name -> array ``S + (3,)`` (paper axes, units); NaN where none.  For
+        scalar input read-only arrays ``(3,)``, packed on first access from the solve's floats.
     residual : float or array ``S``: max |equation| at the chosen solution (units).
     n_solutions : int or array ``S``: the number of solutions inside the domain.
     angles_unique : False where the chosen angles are at gimbal lock (pose exact, angles
@@ -67,21 +84,25 @@ class PaperSolution(StatusMixin):
     params: dict
     status_code: object
     unknowns: dict
-    points: dict[str, Array]
+    _points: dict | None = field(repr=False)  # arrays; None for scalar input (see points)
     residual: object
     n_solutions: object
     angles_unique: object
     rule: str
     _ref: tuple = field(repr=False)
-    _given_kernel: dict | None = field(repr=False)
     _chosen: object = field(repr=False)
+    _found: tuple | None = field(default=None, repr=False)
     _chosen_points: dict | None = field(default=None, repr=False)
 
-    @cached_property
+    @_once
+    def points(self) -> dict[str, Array]:
+        """Global points of the chosen solution, name -> ``S + (3,)`` (see the class docstring)."""
+        return self._points if self._points is not None else _points_array(self._chosen_points)
+
+    @_once
     def _kernel(self) -> dict:
-        """Every candidate, none pruned (recomputed when the solve pruned or kept none)."""
-        if self._given_kernel is not None and not self._given_kernel["pruned"]:
-            return self._given_kernel
+        """Every candidate (the reference enumeration), computed on first request: the
+        solve itself only picks the in-domain one per pose."""
         return _kernel(V.ARRAY if self.shape else V.SCALAR, self.params, self._ref)
 
     @property
@@ -94,16 +115,16 @@ class PaperSolution(StatusMixin):
         """``S + (16,)``: which candidates are solutions inside the domain."""
         return self._candidate_arrays[1]
 
-    @cached_property
+    @_once
     def _candidate_arrays(self) -> tuple[Array, NDArray[np.bool_]]:
         return _candidates(self._kernel)
 
-    @cached_property
+    @_once
     def closes(self) -> NDArray[np.bool_]:
         """``S + (16,)``: which candidates close both loops, inside the domain or not."""
         return np.moveaxis(self._kernel["ops"].stack(self._kernel["closes"]), 0, -1)
 
-    @cached_property
+    @_once
     def diagnostics(self) -> dict[str, Array]:
         """Per loop: ``gap_*`` (units it misses by), ``margin_*`` (units to a toggle),
         ``free_*`` (every angle closes it), ``short_*`` (link too short); ``_S`` ones
@@ -124,17 +145,15 @@ class PaperSolution(StatusMixin):
         return [_message(self, i) for i in np.ndindex(self.shape)]
 
     def _require_scalar(self, what: str) -> None:
-        if self.shape != ():
+        if self._found is None:  # the solve lists solutions for scalar input only
             raise ValueError(f"{what} is for a single parameter set; this result holds shape {self.shape} "
                              "(use all_unknowns, valid and n_solutions)")
 
-    @cached_property
+    @_once
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
         self._require_scalar("solutions")
-        k = self._given_kernel or self._kernel  # pruning keeps every in-domain candidate
-        return tuple(self._assembly(i, True, k) for i, (c, inside) in enumerate(zip(k["closes"], k["inside"]))
-                     if c and inside)
+        return tuple(self._solution(*found) for found in self._found)
 
     @property
     def chosen_index(self) -> int | None:
@@ -142,7 +161,7 @@ class PaperSolution(StatusMixin):
         self._require_scalar("chosen_index")
         if not self.n_solutions:
             return None
-        return int(np.count_nonzero(self.valid[: int(self._chosen)]))
+        return [k for k, *_ in self._found].index(self._chosen)
 
     def outside(self) -> tuple[Assembly, ...]:
         """Assemblies that close both loops but have no representation inside ``cons``.
@@ -152,7 +171,7 @@ class PaperSolution(StatusMixin):
         self._require_scalar("outside")
         closes = self.closes.reshape(4, 4)
         poses = closes.any(axis=1) & ~self.valid.reshape(4, 4).any(axis=1)
-        return tuple(self._assembly(int(q * 4 + np.argmax(closes[q])), False) for q in np.flatnonzero(poses))
+        return tuple(self._assembly(int(q * 4 + np.argmax(closes[q]))) for q in np.flatnonzero(poses))
 
     def display(self) -> "Display":
         """What to draw for this (scalar) result, as the paper's Figure 3 does.
@@ -167,7 +186,7 @@ class PaperSolution(StatusMixin):
             return Display(self.points, ())
         closes = self.closes
         if closes.any():
-            return Display(self._assembly(int(np.argmax(closes)), False).points, ())
+            return Display(self._assembly(int(np.argmax(closes))).points, ())
         d = self.diagnostics
         iu = 0 if d["gap_U"] > CLOSE_TOL else _upper_root(self.all_unknowns, d["gap_S"])[0]
         unknowns = {n: float(v) for n, v in zip(UNKNOWNS, _principal(self.all_unknowns[iu * 8]))}
@@ -177,15 +196,22 @@ class PaperSolution(StatusMixin):
                        if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
         return Display(pts, broken)
 
-    def _assembly(self, k: int, inside: bool, kern: dict | None = None) -> Assembly:
-        """Candidate ``k`` of a scalar result as an :class:`Assembly` (principal angles if outside)."""
-        kern = kern or self._kernel
-        values = kern["cands"][k] if inside else (float(_principal(v)) for v in kern["cands"][k])
+    def _solution(self, k: int, values: tuple, toggle: bool, gimbal: bool) -> Assembly:
+        """In-domain candidate ``k`` of a scalar result, as the solve found it, as an :class:`Assembly`."""
         unknowns = dict(zip(UNKNOWNS, values))
-        # the chosen solution's points were computed by the solve already
-        pts = self._chosen_points if inside and k == self._chosen else _forward(V.SCALAR, self.params, unknowns)
+        if k == self._chosen:  # computed by the solve already; the arrays are read-only, so shared
+            return Assembly(unknowns, dict(self.points), self.residual, True, toggle, gimbal)
+        pts = _forward(V.SCALAR, self.params, unknowns)
+        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), True, toggle, gimbal)
+
+    def _assembly(self, k: int) -> Assembly:
+        """Candidate ``k`` of the reference enumeration (scalar result, outside the domain) as an
+        :class:`Assembly` with principal angles."""
+        kern = self._kernel
+        unknowns = dict(zip(UNKNOWNS, (float(_principal(v)) for v in kern["cands"][k])))
+        pts = _forward(V.SCALAR, self.params, unknowns)
         toggle = kern["loop_U"].margin <= TOGGLE_TOL or kern["loops_S"][k // 8].margin <= TOGGLE_TOL
-        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), inside, bool(toggle),
+        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), False, bool(toggle),
                         bool(kern["gimbals"][k // 4]))
 
 
