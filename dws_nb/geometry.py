@@ -11,11 +11,21 @@ local frame into the chassis frame, so in this notation they are ``local2chassis
 
 from __future__ import annotations
 
+import math
+from typing import Mapping
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "MAX_ELEMENTS",
+    "MAX_MAGNITUDE",
+    "MAX_NDIM",
+    "MIN_NORMAL",
     "as_finite",
+    "broadcast_shape",
+    "check_shape",
+    "short_repr",
     "as_vectors",
     "rotX",
     "rotY",
@@ -39,20 +49,144 @@ def as_vectors(points: ArrayLike, name: str = "points") -> Array:
     return p
 
 
-def as_finite(value: ArrayLike, label: str) -> Array:
-    """``value`` as a float array of finite numbers, or ``ValueError`` naming ``label``.
+#: The largest magnitude of a number the public entries accept, in the entry's own unit
+#: (mm for the corner, rad for angles, the paper's units for its lengths).  Table 2 spans
+#: +/-5 units and +/-pi rad, a car's corner some hundreds of mm; beyond 1e6 a number is no
+#: length or angle of a suspension, and the solvers' squares and products of inputs (up
+#: to 1e12 here) stay far from float overflow (1.8e308).
+MAX_MAGNITUDE = 1e6
+#: The smallest non-zero magnitude accepted: the smallest normal float.  Subnormal numbers
+#: (below 2.2e-308) carry fewer significant digits and overflow when divided into.
+MIN_NORMAL = float(np.finfo(np.float64).tiny)
+#: The most elements an input array, or the broadcast of several inputs, may have.  It is
+#: checked on the shape before anything of that shape is allocated: a solve keeps some 50
+#: floats per element (about 4 GB at this limit), so larger requests would exhaust memory.
+MAX_ELEMENTS = 10_000_000
+#: The most dimensions an input array, or a broadcast, may have.  The solvers add up to two
+#: axes of their own ((..., 3) points, (..., 4, 4) transforms) and several numpy routines
+#: stop at 32 dimensions.
+MAX_NDIM = 16
 
-    Booleans are refused: ``True`` is not a length or an angle.
-    """
-    if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool):
-        raise ValueError(f"{label} must be a number, got a boolean {value!r}")
+_REAL_KINDS = "iuf"  # numpy dtype kinds of real numbers: signed, unsigned integers, floats
+
+
+def short_repr(value: object, width: int = 80) -> str:
+    """``repr(value)`` cut to ``width`` characters (arrays as lists), for error messages."""
     try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{label} must be a number or an array of numbers, got {value!r}") from None
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{label} must be finite, got {value!r}")
-    return a
+        text = repr(value.tolist() if isinstance(value, np.ndarray) and value.size <= 100 else value)
+    except Exception:  # a hostile __repr__ must not replace the message it is quoted in
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= width else text[:width - 3] + "..."
+
+
+def _not_real(value: object) -> str | None:
+    """Why ``value`` (not an ndarray) is no real number or sequence of them, or None."""
+    if isinstance(value, (bool, np.bool_)):
+        return f"must be a number, got a boolean {value!r}"
+    if isinstance(value, (str, bytes, bytearray, np.str_, np.bytes_)):
+        return f"must be a number or an array of numbers, got a string {short_repr(value)}"
+    if isinstance(value, (complex, np.complexfloating)):
+        return f"must be a real number or an array of real numbers, got a complex number {value!r}"
+    return None
+
+
+#: Why :data:`MAX_MAGNITUDE` bounds a number, quoted in the error.
+MAGNITUDE_REASON = "dws_nb.geometry.MAX_MAGNITUDE: no length or angle of a suspension is larger"
+
+
+def as_finite(value: ArrayLike, label: str, *, limit: float = MAX_MAGNITUDE, reason: str = MAGNITUDE_REASON,
+              allow_nan: bool = False) -> Array:
+    """The one door for numbers: ``value`` as a float array, or ``ValueError`` naming ``label``.
+
+    Accepted: Python and numpy integers and floats, and (nested) sequences or arrays of
+    them, each finite, zero or normal (not subnormal, see :data:`MIN_NORMAL`) and at most
+    ``limit`` in magnitude (default :data:`MAX_MAGNITUDE`; ``reason`` says why in the
+    error), with at most :data:`MAX_ELEMENTS` elements and :data:`MAX_NDIM` dimensions.
+    Refused: booleans (``True`` is not a length or an angle), strings and bytes (no silent
+    parsing), complex numbers (no silently dropped imaginary part), dates, other objects.
+    With ``allow_nan`` a NaN passes (it means "no value", e.g. a failed solve's unknowns).
+
+    Returns
+    -------
+    Array
+        ``float64``, the shape of ``value`` (0-d for a number); a float64 array passed in
+        is returned as is, not copied.
+    """
+    if type(value) is float or type(value) is int:  # the common case, kept fast
+        if -limit <= value <= limit and not 0 < abs(value) < MIN_NORMAL:
+            return np.asarray(float(value))
+    else:
+        why = _not_real(value)
+        if why is not None:
+            raise ValueError(f"{label} {why}")
+    if isinstance(value, np.ndarray):
+        a = value
+    else:
+        try:
+            a = np.asarray(value)
+        except Exception:  # ragged or too deep nesting, a hostile __array__ ...
+            raise ValueError(f"{label} must be a number or an array of numbers, got {short_repr(value)}") from None
+    kind = a.dtype.kind
+    if kind == "b":
+        raise ValueError(f"{label} must be a number, got a boolean array {short_repr(a)}")
+    if kind not in _REAL_KINDS + "O":
+        raise ValueError(f"{label} must be a real number or an array of real numbers, got an array of {a.dtype} "
+                         f"{short_repr(a)}")
+    check_shape(a.shape, label)
+    if kind == "O":  # Python objects: integers beyond int64, or anything else
+        items = list(a.flat)
+        for v in items:
+            why = _not_real(v)
+            if why is None and not isinstance(v, (int, float, np.integer, np.floating)):
+                why = f"must be a number or an array of numbers, got {short_repr(v)}"
+            if why is not None:
+                raise ValueError(f"{label} {why}")
+        try:
+            a = np.array([float(v) for v in items], dtype=np.float64).reshape(a.shape)
+        except OverflowError:
+            raise ValueError(f"{label} must be within +/-{limit:g} ({reason}), got an integer too large for a float"
+                             ) from None
+    if kind in "fO" and not np.isfinite(a).all():
+        if not allow_nan or np.isinf(a).any():
+            raise ValueError(f"{label} must be finite, got {short_repr(value)}")
+    too_big = (a > limit) | (a < -limit)  # no abs(): abs of the most negative integer overflows
+    if too_big.any():
+        raise ValueError(f"{label} must be within +/-{limit:g} ({reason}), got {a[too_big].flat[0]:.6g}")
+    if kind in "fO":
+        tiny = (a != 0.0) & (np.abs(a) < MIN_NORMAL)
+        if tiny.any():
+            raise ValueError(f"{label} must be 0 or at least {MIN_NORMAL:.3g} in magnitude (a subnormal float), "
+                             f"got {float(a[tiny].flat[0])!r}")
+    return a if a.dtype == np.float64 else a.astype(np.float64)
+
+
+def check_shape(shape: tuple, label: str) -> tuple:
+    """``shape`` itself, or ``ValueError`` naming ``label`` when it exceeds :data:`MAX_NDIM`
+    dimensions or :data:`MAX_ELEMENTS` elements (checked before anything is allocated)."""
+    if len(shape) > MAX_NDIM:
+        raise ValueError(f"{label} has {len(shape)} dimensions; at most {MAX_NDIM} are accepted "
+                         "(dws_nb.geometry.MAX_NDIM)")
+    size = math.prod(shape)
+    if size > MAX_ELEMENTS:
+        raise ValueError(f"{label} has shape {shape}, {size} elements; at most {MAX_ELEMENTS} are accepted "
+                         "(dws_nb.geometry.MAX_ELEMENTS: a solve keeps some 50 floats per element)")
+    return shape
+
+
+def broadcast_shape(shapes: Mapping[str, tuple]) -> tuple:
+    """The shape inputs of the given shapes (name -> shape) broadcast to, checked by
+    :func:`check_shape` before anything is allocated; ``ValueError`` naming them if they do
+    not broadcast or the result is too large."""
+    try:
+        shape = np.broadcast_shapes(*shapes.values())
+    except ValueError:
+        raise ValueError(f"{_names(shapes)} do not broadcast") from None
+    return check_shape(shape, f"the broadcast of {_names(shapes)}") if shape else shape
+
+
+def _names(shapes: Mapping[str, tuple]) -> str:
+    items = [f"{n} {s}" for n, s in shapes.items()]
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
 def _axis_rotation(angle: ArrayLike, i: int, j: int, sign: float) -> Array:

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
-from ..geometry import as_finite
+from ..geometry import as_finite, broadcast_shape
 from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR
 from .design import Design
 from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _NONE, _TIE, _UPPER, _kinematics
@@ -226,11 +226,7 @@ def _model(design: Design) -> _Model:
 
 def inputs(travel_mm, rack_mm, names=("travel_mm", "rack_mm")):
     vals = [as_finite(v, name) for v, name in zip((travel_mm, rack_mm), names)]
-    try:
-        shape = np.broadcast_shapes(vals[0].shape, vals[1].shape)
-    except ValueError:
-        raise ValueError(f"{names[0]} {vals[0].shape} and {names[1]} {vals[1].shape} do not broadcast") from None
-    return vals[0], vals[1], shape
+    return vals[0], vals[1], broadcast_shape({n: v.shape for n, v in zip(names, vals)})
 
 
 def solve(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) -> CornerPose:

@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import metrics as M
 from .._status import STATUS_NAMES, STATUS_OK
-from ..geometry import as_finite
+from ..geometry import MAX_ELEMENTS, as_finite
 from .design import Design
 from .model import CHUNK
 from .result import message_at
@@ -33,8 +33,8 @@ Array = NDArray[np.float64]
 
 __all__ = ["SweepTable", "sweep", "MAX_ROWS"]
 
-#: The most rows one sweep may have.
-MAX_ROWS = 10_000_000
+#: The most rows one sweep may have: the number door's element limit.
+MAX_ROWS = MAX_ELEMENTS
 #: Rows solved and measured per block (cache-sized, see dws_nb.corner.model.CHUNK).
 BLOCK = CHUNK
 

@@ -10,14 +10,17 @@ homogeneous ``[x, y, z, 1]`` is implicit in :func:`dws_nb.geometry.transform_poi
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 from typing import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..geometry import (
+    MAX_MAGNITUDE,
+    MIN_NORMAL,
     as_finite,
+    broadcast_shape,
+    short_repr,
     homogeneous,
     rot3D,
     rot3DZXY,
@@ -350,22 +353,26 @@ def in_domain(unknowns: Mapping[str, ArrayLike], tol: float = DOMAIN_TOL) -> NDA
 def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: ArrayLike) -> dict:
     """Table 2 baseline, updated by ``params`` then ``overrides``; validated.
 
-    Returns name -> float when every value is a scalar, else name -> array, all of one
-    broadcast shape.  Raises ``ValueError`` naming an unknown parameter, a non-finite or
-    non-numeric value, or shapes that do not broadcast.
+    Every value passes :func:`dws_nb.geometry.as_finite` (real numbers only, finite, within
+    ``MAX_MAGNITUDE``), and the broadcast shape is checked against ``MAX_ELEMENTS`` and
+    ``MAX_NDIM`` before anything of it is allocated.  Returns name -> float when every
+    value is a scalar, else name -> array, all of one broadcast shape.  Raises
+    ``TypeError`` if ``params`` is not a mapping, ``ValueError`` naming an unknown
+    parameter, a refused value, or shapes that do not broadcast.
     """
     merged: dict[str, object] = dict(BASELINE)
-    for source in (params or {}, overrides):
+    for source in (_mapping(params, "params"), overrides):
         for name, value in source.items():
             if name not in PARAMETER_BY_NAME:
                 raise ValueError(f"unknown parameter {name!r}; the Table 2 names are: {', '.join(PARAMETER_NAMES)}")
             merged[name] = value
     scalars: dict[str, float] = {}
     arrays: dict[str, Array] = {}
+    low, high = MIN_NORMAL, MAX_MAGNITUDE
     for name, value in merged.items():
-        if type(value) is float or type(value) is int:  # the common case, kept fast
-            if not math.isfinite(value):
-                raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
+        # the common case, kept fast: a plain float or int the door would accept as it is
+        if (type(value) is float or type(value) is int) and (low <= value <= high or -high <= value <= -low
+                                                              or value == 0):
             scalars[name] = float(value)
             continue
         a = as_finite(value, f"parameter {name!r}")
@@ -375,11 +382,17 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
             arrays[name] = a
     if not arrays:
         return scalars
-    try:
-        shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
-    except ValueError:
-        shapes = {n: a.shape for n, a in arrays.items()}
-        raise ValueError(f"parameter arrays do not broadcast together: {shapes}") from None
+    shape = broadcast_shape({f"parameter {n!r}": a.shape for n, a in arrays.items()})
     out = {n: np.broadcast_to(v, shape) for n, v in scalars.items()}  # read-only views, no copies
     out.update({n: np.broadcast_to(a, shape) for n, a in arrays.items()})
     return {n: out[n] for n in PARAMETER_NAMES}
+
+
+def _mapping(params: object, label: str) -> Mapping:
+    """``params`` itself if it is a mapping (None: an empty one), else ``TypeError`` naming ``label``."""
+    if params is None:
+        return {}
+    if not isinstance(params, Mapping):
+        raise TypeError(f"{label} must be a mapping of Table 2 names to values (a dict) or None, got "
+                        f"{type(params).__name__} {short_repr(params)}")
+    return params

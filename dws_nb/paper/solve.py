@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
 from .kernel import _candidates, _choose, _kernel, _points_array
-from .model import POINTS, UNKNOWNS, resolve_params
+from ..geometry import MAX_MAGNITUDE, MIN_NORMAL, as_finite
+from .model import POINTS, UNKNOWNS, _mapping, resolve_params
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
 
 Array = NDArray[np.float64]
@@ -52,20 +53,14 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     p = resolve_params(params, **overrides)
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
     if not isinstance(p["beta"], np.ndarray):
-        ref = _reference(previous, V.SCALAR)
+        ref = _reference(previous, ())
         kernel = _kernel(V.SCALAR, p, ref, prune=True)
         out = _choose(V.SCALAR, p, kernel)
         chosen_points = out.pop("points")
         points = _points_array(chosen_points)
     else:
         shape = p["beta"].shape
-        given = _reference(previous, V.ARRAY)
-        try:
-            ref = tuple(np.broadcast_to(r, shape) for r in given)
-        except ValueError:
-            raise ValueError(f"previous must broadcast to the parameters' shape {shape} (with a last axis of 6), "
-                             f"got shape {np.shape(previous) if not isinstance(previous, Mapping) else 'a mapping'}"
-                             ) from None
+        ref = _reference(previous, shape)
         kernel = chosen_points = None  # recomputed on request: a million elements' candidates are large
         out, points = _solve_chunks(p, ref, shape)
     return PaperSolution(
@@ -116,26 +111,40 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
     return out, {n: v.T.reshape(shape + (3,)) for n, v in points.items()}
 
 
-def _reference(previous, o) -> tuple:
-    """The six reference angles for the choice: ``previous``, or zeros."""
+def _reference(previous, shape: tuple) -> tuple:
+    """The six reference angles for the choice, broadcast to ``shape`` (floats for ``()``).
+
+    ``previous`` is a preference, never a cause: every value passes the number door
+    (a real number within ``MAX_MAGNITUDE`` rad, else ``ValueError`` naming it), and a NaN
+    (a failed solve's unknowns) means no preference: the neutral angle 0.  A finite
+    ``previous`` can then only change which in-domain solution is chosen.
+    """
     if previous is None:
-        return (0.0,) * 6
+        return (0.0,) * 6 if shape == () else (np.broadcast_to(0.0, shape),) * 6
     if isinstance(previous, Mapping):
         missing = [n for n in UNKNOWNS if n not in previous]
         if missing:
             raise ValueError(f"previous must name all six unknowns; missing {missing}")
-        values = [previous[n] for n in UNKNOWNS]
-    else:
-        arr = np.asarray(previous, dtype=np.float64)
-        if arr.shape[-1:] != (6,):
-            raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
-        values = [arr[..., j] for j in range(6)]
-    out = []
-    for v in values:
-        a = np.asarray(v, dtype=np.float64)
-        a = np.where(np.isfinite(a), a, 0.0)  # a previous failure carries no preference
-        out.append(float(a) if (a.ndim == 0 and not o.is_array) else a)
-    return tuple(out)
+        return tuple(_preference(previous[n], f"previous[{n!r}]", shape) for n in UNKNOWNS)
+    arr = as_finite(previous, "previous", allow_nan=True)
+    if arr.shape[-1:] != (6,):
+        raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
+    return tuple(_preference(arr[..., j], "previous", shape, arr.shape) for j in range(6))
+
+
+def _preference(value, label: str, shape: tuple, given: tuple | None = None):
+    """One reference angle: NaN -> 0, broadcast to ``shape``; a Python float for ``()``."""
+    if type(value) is float and not abs(value) > MAX_MAGNITUDE and not 0 < abs(value) < MIN_NORMAL and shape == ():
+        return 0.0 if value != value else value  # the common case, kept fast (NaN passes both tests)
+    a = as_finite(value, label, allow_nan=True)
+    try:
+        a = np.broadcast_to(np.where(np.isnan(a), 0.0, a), shape)
+    except ValueError:
+        got = f"shape {given if given is not None else a.shape}"
+        want = "be six values (shape (6,)) for scalar parameters" if shape == () else \
+            f"broadcast to the parameters' shape {shape} (with a last axis of 6)"
+        raise ValueError(f"{label} must {want}, got {got}") from None
+    return float(a) if shape == () else a
 
 
 def track_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, *,
@@ -147,13 +156,13 @@ def track_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, 
     neutral zero angles).  A point with no solution (NaN row) passes on the last solution
     found, so the branch is picked up again where the linkage re-assembles.
     """
-    values = np.asarray(beta, dtype=np.float64)
-    if values.ndim != 1:
-        raise ValueError(f"beta must be a 1-D sequence of angles, got shape {values.shape}")
-    merged = dict(params or {}, **overrides)
-    merged.pop("beta", None)
-    cands, valid = _candidates(_kernel(V.ARRAY, resolve_params(merged, beta=values), (0.0,) * 6))
-    ref = np.asarray(_reference(previous, V.ARRAY), dtype=np.float64) if previous is not None else np.zeros(6)
+    values = _betas(beta)
+    p = resolve_params(_swept(params, overrides), beta=values)
+    if p["beta"].shape != values.shape:
+        raise ValueError(f"the other parameters must be scalars or broadcast to beta's shape {values.shape}, "
+                         f"got the shape {p['beta'].shape}")
+    cands, valid = _candidates(_kernel(V.ARRAY, p, (0.0,) * 6))
+    ref = np.asarray(_reference(previous, ()), dtype=np.float64)
     out = np.full((values.size, 6), np.nan)
     for k in range(values.size):
         if valid[k].any():
@@ -166,7 +175,21 @@ def sweep_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, 
                 previous: ArrayLike | Mapping | None = None, **overrides) -> list[PaperSolution]:
     """One scalar :class:`PaperSolution` per ``beta``, on the branch :func:`track_paper` follows."""
     tracked, _ = track_paper(beta, params, previous=previous, **overrides)
-    merged = dict(params or {}, **overrides)
-    merged.pop("beta", None)
+    merged = _swept(params, overrides)
     return [solve_paper(merged, beta=float(b), previous=None if np.isnan(row[0]) else row)
-            for b, row in zip(np.asarray(beta, dtype=np.float64), tracked)]
+            for b, row in zip(_betas(beta), tracked)]
+
+
+def _betas(beta: ArrayLike) -> Array:
+    """The swept ``beta``: a 1-D sequence of angles through the number door."""
+    values = as_finite(beta, "beta")
+    if values.ndim != 1:
+        raise ValueError(f"beta must be a 1-D sequence of angles, got shape {values.shape}")
+    return values
+
+
+def _swept(params, overrides: dict) -> dict:
+    """``params`` then ``overrides`` without ``beta``, which the sweep sets."""
+    merged = dict(_mapping(params, "params"), **overrides)
+    merged.pop("beta", None)
+    return merged
