@@ -258,7 +258,8 @@ def test_non_utf8_file(tmp_path):
 def test_a_design_the_solver_cannot_move_is_rejected_at_load():
     """Validation runs the solver's own check, so a loaded design never fails every solve."""
     data = D.design_to_dict(D.load_preset("fs_front"))
-    data["hardpoints"]["uca_front"] = [110.0, 255.0, 100287.0]  # a hinge axis that pins the arm
+    # the upper arm's hinge axis almost along the arm (its outer joint 0.3 mm off the axis): it pins the arm
+    data["hardpoints"]["uca_rear"] = [204.564819, 37.940485, 247.723264]
     with pytest.raises(ValueError, match="edited: the linkage moves less than"):
         D.design_from_dict(data, source="edited")
 
@@ -269,6 +270,6 @@ def test_an_integer_too_large_for_a_float_is_a_clear_error(tmp_path):
     assert text != D.design_json(D.load_preset("fs_front"))
     f = tmp_path / "big.json"
     f.write_text(text)
-    with pytest.raises(ValueError, match="tire.loaded_radius: must be finite"):
+    with pytest.raises(ValueError, match=r"tire.loaded_radius: must be within \+/-5000 .*an integer too large"):
         D.load_design(f)
     assert data  # the preset itself is untouched

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 import json
 import math
 import os
+import re
+import stat
 import tempfile
 from functools import lru_cache
 from importlib import resources
@@ -31,6 +33,8 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry import MAGNITUDE_REASON, MAX_MAGNITUDE, as_finite
+from ..geometry import short_repr as _short
 from .model import model
 
 Array = NDArray[np.float64]
@@ -75,12 +79,30 @@ _TOP_KEYS = ("name", "units", "axes", "corner", "hardpoints", "damper_outer_on",
 _REQUIRED_TOP = ("units", "axes", "corner", "hardpoints", "tire")
 _TIRE_KEYS = ("loaded_radius",)
 _VEHICLE_KEYS = ("wheelbase", "cg_height", "front_brake_fraction", "spring_rate_n_per_mm")
+_VEHICLE_MM_KEYS = ("wheelbase", "cg_height")
 
 #: Two points closer than this are coincident, a link shorter than this has zero length (mm).
 MIN_LENGTH_MM = 1e-3
 #: Below this sine of the angle, two directions are in line (a toggle at the design
 #: position, or a spin axis with no lateral component).
 MIN_SINE = 1e-6
+
+#: No coordinate of a design may exceed this in magnitude (mm): 100 m, larger than any
+#: vehicle measured from its centreline and axle, and small enough that a coordinate's
+#: round-off (1e5 * 1.1e-16 = 1e-11 mm) stays far below the solver's 1e-6 mm tolerances.
+MAX_COORDINATE_MM = 1e5
+#: No hardpoint may be farther than this from ``wheel_center`` (mm): 5 m, more than any
+#: suspension's reach (a car's wishbones, tie rod and damper lie within some 1 m of it).
+#: The app's hardpoint tab applies the same rule.
+MAX_HARDPOINT_DISTANCE_MM = 5000.0
+#: The largest design file read, and the largest design text parsed (characters): a
+#: design is about 1 kB; 1 MiB leaves room for long names and whitespace and bounds the
+#: time and memory a hostile file can take.
+MAX_DESIGN_BYTES = 1 << 20
+#: The deepest nesting of ``[`` and ``{`` a design text may have: a design nests three
+#: levels (object, hardpoints, [x, y, z]); deeper text is refused before it is parsed, so
+#: a hostile file cannot exhaust the parser's recursion.
+MAX_JSON_DEPTH = 8
 
 #: Shipped presets (``dws_nb/corner/presets/NAME.json``).
 PRESETS: tuple[str, ...] = ("paper_baseline", "fs_front", "car_sla_front")
@@ -118,7 +140,8 @@ class Vehicle:
             value = getattr(self, key)
             if value is None:
                 continue
-            v = _number(value, f"vehicle.{key}", errors)
+            v = _number(value, f"vehicle.{key}", errors, *(() if key in _VEHICLE_MM_KEYS else (MAX_MAGNITUDE,
+                                                                                              MAGNITUDE_REASON)))
             if v is None:
                 continue
             if key == "front_brake_fraction":
@@ -173,15 +196,16 @@ class Design:
     def __post_init__(self) -> None:
         errors: list[str] = []
         if not isinstance(self.name, str):
-            errors.append(f"name: must be a string, got {self.name!r}")
-        if self.corner not in CORNERS:
-            errors.append(f"corner: must be one of {', '.join(map(repr, CORNERS))}, got {self.corner!r}")
+            errors.append(f"name: must be a string, got {_short(self.name)}")
+        if not isinstance(self.corner, str) or self.corner not in CORNERS:
+            errors.append(f"corner: must be one of {', '.join(map(repr, CORNERS))}, got {_short(self.corner)}")
         for key in POINT_NAMES + DAMPER_POINT_NAMES:
             value = getattr(self, key)
             if value is None and key in DAMPER_POINT_NAMES:
                 continue
             object.__setattr__(self, key, _point(value, f"hardpoints.{key}", errors))
-        r = _number(self.loaded_radius, "tire.loaded_radius", errors)
+        errors += _reach_errors(self)
+        r = _number(self.loaded_radius, "tire.loaded_radius", errors, MAX_HARDPOINT_DISTANCE_MM, _REACH_REASON)
         if r is not None:
             if r < MIN_LENGTH_MM:
                 errors.append(f"tire.loaded_radius: must be positive (mm), got {r!r}")
@@ -192,9 +216,9 @@ class Design:
             errors.append(f"hardpoints.{missing}: missing; a damper needs both damper_chassis and damper_outer")
         if all(has) and self.damper_outer_on not in DAMPER_BODIES:
             errors.append(f"damper_outer_on: must be one of {', '.join(map(repr, DAMPER_BODIES))} when the damper "
-                          f"points are given, got {self.damper_outer_on!r}")
+                          f"points are given, got {_short(self.damper_outer_on)}")
         if not any(has) and self.damper_outer_on is not None:
-            errors.append(f"damper_outer_on: given ({self.damper_outer_on!r}) but the damper points "
+            errors.append(f"damper_outer_on: given ({_short(self.damper_outer_on)}) but the damper points "
                           "damper_chassis and damper_outer are not")
         if not isinstance(self.vehicle, Vehicle):
             errors.append(f"vehicle: must be a Vehicle, got {type(self.vehicle).__name__}")
@@ -224,24 +248,46 @@ class Design:
         return a if a[1] * self.side > 0.0 else -a
 
 
+_REACH_REASON = "dws_nb.corner.design.MAX_HARDPOINT_DISTANCE_MM: no suspension reaches farther"
+
+
+def _reach_errors(d: Design) -> list[str]:
+    """Every hardpoint farther than :data:`MAX_HARDPOINT_DISTANCE_MM` from ``wheel_center``."""
+    w = d.wheel_center
+    if not isinstance(w, np.ndarray):  # already reported
+        return []
+    errors = []
+    for key in POINT_NAMES + DAMPER_POINT_NAMES:
+        p = getattr(d, key)
+        if isinstance(p, np.ndarray) and key != "wheel_center":
+            r = float(np.linalg.norm(p - w))
+            if r > MAX_HARDPOINT_DISTANCE_MM:
+                errors.append(f"hardpoints.{key}: {r:.6g} mm from wheel_center; at most {MAX_HARDPOINT_DISTANCE_MM:g} "
+                              f"mm is accepted ({_REACH_REASON})")
+    return errors
+
+
 def _raise(errors: list[str]) -> None:
     if errors:
         raise ValueError("invalid design: " + "; ".join(errors))
 
 
-def _number(value: Any, key: str, errors: list[str]) -> float | None:
-    """``value`` as a finite float, or None after recording why not."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        errors.append(f"{key}: must be a number, got {value!r}")
+_COORDINATE_REASON = "dws_nb.corner.design.MAX_COORDINATE_MM: no vehicle is larger"
+
+
+def _number(value: Any, key: str, errors: list[str], limit: float = MAX_COORDINATE_MM,
+            reason: str = _COORDINATE_REASON) -> float | None:
+    """``value`` as a float through the number door (finite, within ``limit`` mm, or the
+    door's default limit for other units), or None after recording why not."""
+    if isinstance(value, np.ndarray) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or isinstance(value, (bool, np.bool_)):
+        errors.append(f"{key}: must be a number, got {_short(value)}")
         return None
     try:
-        v = float(value)
-    except OverflowError:  # an integer too large for a float
-        v = math.inf
-    if not math.isfinite(v):
-        errors.append(f"{key}: must be finite, got {value!r}")
+        return float(as_finite(value, f"{key}:", limit=limit, reason=reason))
+    except ValueError as exc:
+        errors.append(str(exc))
         return None
-    return v
 
 
 def _point(value: Any, key: str, errors: list[str]) -> Array | None:
@@ -258,16 +304,12 @@ def _point(value: Any, key: str, errors: list[str]) -> Array | None:
     sub: list[str] = []
     values = [_number(v, key, sub) for v in items]
     if sub:
-        errors.append(f"{key}: must be three finite numbers [x, y, z] in mm, got {_short(value)}")
+        errors.append(f"{key}: must be three finite numbers [x, y, z] in mm, each within +/-{MAX_COORDINATE_MM:g} "
+                      f"({_COORDINATE_REASON}), got {_short(value)}")
         return None
     a = np.array(values, dtype=np.float64)
     a.setflags(write=False)
     return a
-
-
-def _short(value: Any) -> str:
-    text = repr(value.tolist() if isinstance(value, np.ndarray) else value)
-    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _line_distance(p: Array, a: Array, b: Array) -> float:
@@ -369,11 +411,14 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
         if key not in data:
             errors.append(f"{key}: missing")
     if "units" in data and data["units"] != UNITS:
-        errors.append(f"units: must be {UNITS!r}, got {data['units']!r}")
+        errors.append(f"units: must be {UNITS!r}, got {_short(data['units'])}")
     if "axes" in data and data["axes"] != AXES:
-        errors.append(f"axes: must be {AXES!r} (x forward, y left, z up), got {data['axes']!r}")
-    if "corner" in data and data["corner"] not in CORNERS:
-        errors.append(f"corner: must be one of {', '.join(map(repr, CORNERS))}, got {data['corner']!r}")
+        errors.append(f"axes: must be {AXES!r} (x forward, y left, z up), got {_short(data['axes'])}")
+    if "corner" in data and (not isinstance(data["corner"], str) or data["corner"] not in CORNERS):
+        errors.append(f"corner: must be one of {', '.join(map(repr, CORNERS))}, got {_short(data['corner'])}")
+    if data.get("damper_outer_on") is not None and not isinstance(data["damper_outer_on"], str):
+        errors.append(f"damper_outer_on: must be one of {', '.join(map(repr, DAMPER_BODIES))}, got "
+                      f"{_short(data['damper_outer_on'])}")
     points = data.get("hardpoints", {})
     if not isinstance(points, Mapping):
         errors.append(f"hardpoints: must be an object of name -> [x, y, z], got {_short(points)}")
@@ -418,14 +463,46 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
 
 
 def design_from_json(text: str, source: str = "design") -> Design:
-    """Parse and validate a design file's text (duplicate keys and NaN literals rejected)."""
+    """Parse and validate a design file's text (duplicate keys and NaN literals rejected).
+
+    The text may have at most :data:`MAX_DESIGN_BYTES` characters and :data:`MAX_JSON_DEPTH`
+    levels of nesting (checked before parsing); a leading byte order mark is refused.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"{source}: the design text must be a str, got {type(text).__name__}")
+    if len(text) > MAX_DESIGN_BYTES:
+        raise ValueError(f"{source}: {len(text)} characters; a design file may have at most {MAX_DESIGN_BYTES} "
+                         "(dws_nb.corner.design.MAX_DESIGN_BYTES; a design is about 1 kB)")
+    if text.startswith("\ufeff"):
+        raise ValueError(f"{source}: starts with a byte order mark (U+FEFF); save the file as UTF-8 without BOM")
+    depth = _nesting_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise ValueError(f"{source}: nested more than {MAX_JSON_DEPTH} levels deep ([ and {{); a design nests 3 "
+                         "(dws_nb.corner.design.MAX_JSON_DEPTH)")
     try:
         data = json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:  # a duplicate key, an integer of over 4300 digits
         raise ValueError(f"{source}: {exc}") from None
     return design_from_dict(data, source=source)
+
+
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+_JSON_BRACKET = re.compile(r"[\[\]{}]")
+
+
+def _nesting_depth(text: str) -> int:
+    """The deepest nesting of ``[``/``{`` outside strings, counted up to just past
+    :data:`MAX_JSON_DEPTH` (linear time, no recursion)."""
+    depth = deepest = 0
+    for m in _JSON_BRACKET.finditer(_JSON_STRING.sub('""', text)):
+        depth += 1 if m.group() in "[{" else -1
+        if depth > deepest:
+            deepest = depth
+            if deepest > MAX_JSON_DEPTH:
+                break
+    return deepest
 
 
 def design_to_dict(design: Design) -> dict:
@@ -471,13 +548,47 @@ def _pairs_no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
 
 def load_design(path: str | os.PathLike) -> Design:
     """Read, parse and validate a design file; raise ``ValueError`` naming the key and the
-    problem (``OSError`` if the file cannot be read)."""
+    problem (``OSError`` if the file cannot be read).
+
+    Only a regular file of at most :data:`MAX_DESIGN_BYTES` is read: a FIFO, a device or
+    a directory is refused before it is opened (and the file is opened non-blocking and
+    checked again, so one swapped in meanwhile cannot block the reader).
+    """
     p = Path(path)
+    data = _read_regular_file(p, MAX_DESIGN_BYTES)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ValueError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     return design_from_json(text, source=str(p))
+
+
+def _file_kind(mode: int) -> str:
+    for test, kind in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "not a regular file"
+
+
+def _read_regular_file(p: Path, max_bytes: int) -> bytes:
+    """The bytes of the regular file ``p`` (at most ``max_bytes``), else ``ValueError``."""
+    def check(st: os.stat_result) -> None:
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{p}: is {_file_kind(st.st_mode)}, not a regular file; a design is read from a file")
+        if st.st_size > max_bytes:
+            raise ValueError(f"{p}: {st.st_size} bytes; a design file may have at most {max_bytes} "
+                             "(dws_nb.corner.design.MAX_DESIGN_BYTES; a design is about 1 kB)")
+
+    check(os.stat(p))
+    fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    with os.fdopen(fd, "rb") as f:
+        check(os.fstat(fd))
+        data = f.read(max_bytes + 1)
+    if len(data) > max_bytes:  # it grew while being read
+        raise ValueError(f"{p}: more than {max_bytes} bytes; a design file may have at most {max_bytes}")
+    return data
 
 
 #: Permissions of a newly saved design file (mkstemp's own are owner-only).
