@@ -8,14 +8,13 @@ line ``dws-nb: error: ...`` naming it on stderr and returns 2.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -24,7 +23,9 @@ from . import paper
 from .corner import design as hp_design
 from .corner import metrics as hp_metrics
 from .corner.from_paper import steering_axis_from_paper
+from .corner.sweep import csv_text
 from .corner.sweep import json_number as _num
+from .geometry import as_finite
 from .corner.sweep import sweep as sweep_design
 
 NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
@@ -55,6 +56,8 @@ def parse_range(text: str, name: str) -> np.ndarray:
     count = math.floor(steps + 1e-9) + 1
     if count > MAX_SWEEP_ROWS:
         raise UsageError(f"{name} gives {count} values; at most {MAX_SWEEP_ROWS} are allowed")
+    for v, part in ((start, "START"), (stop, "STOP")):  # before any arithmetic on them: no overflow warning
+        as_finite(v, f"{name} {part}")
     return np.round(start + step * np.arange(count), 12)  # 0.1 steps print as 0.1, not 0.30000000000000004
 
 
@@ -138,30 +141,60 @@ def solve_table(result: paper.PaperSolution, all_solutions: bool, outside: bool)
 
 
 SWEEP_COLUMNS = ("beta", "status", "n_solutions", *paper.UNKNOWNS, "residual")
+#: Rows solved, formatted and written per block when a sweep streams to stdout: the memory
+#: a sweep takes is bounded by one block (some 15 MB of text), whatever its length.
+STREAM_ROWS = 32768
+
+
+def paper_sweep_blocks(beta: np.ndarray, params: dict[str, float]) -> Iterator[dict[str, np.ndarray]]:
+    """The rows of ``dws-nb sweep --paper`` as blocks of columns (``SWEEP_COLUMNS``, then
+    ``<point>_x`` ... per point): the branch is tracked by continuity across blocks, so
+    the rows are those of ``paper.sweep_paper(beta, params)``."""
+    last = None  # the last solution found: where the branch continues
+    for lo in range(0, beta.size, STREAM_ROWS):
+        b = beta[lo:lo + STREAM_ROWS]
+        tracked, _ = paper.track_paper(b, params, previous=last)
+        found = np.flatnonzero(~np.isnan(tracked[:, 0]))
+        if found.size:
+            last = tracked[found[-1]]
+        r = paper.solve_paper(params, beta=b, previous=tracked)  # picks the tracked solution per row
+        cols = {"beta": b, "status": r.status, "n_solutions": r.n_solutions}
+        cols.update({n: r.unknowns[n] + 0.0 for n in paper.UNKNOWNS})  # + 0.0: no -0.0
+        cols["residual"] = r.residual + 0.0
+        cols.update({f"{n}_{c}": r.points[n][:, j] + 0.0 for n in paper.POINTS for j, c in enumerate("xyz")})
+        yield cols
 
 
 def sweep_rows(beta: np.ndarray, params: dict[str, float]) -> list[dict]:
-    """One row per beta with the branch tracked by continuity (see ``paper.sweep_paper``)."""
+    """One row object per beta, as ``dws-nb sweep --paper --format json`` prints them."""
+    return [row for cols in paper_sweep_blocks(beta, params) for row in _paper_rows(cols)]
+
+
+def _paper_rows(cols: dict[str, np.ndarray]) -> list[dict]:
+    lists = {k: v.tolist() for k, v in cols.items()}
     rows = []
-    for r in paper.sweep_paper(beta, params):
-        row = {"beta": float(r.params["beta"]), "status": r.status, "n_solutions": int(r.n_solutions)}
-        row.update({n: _num(v) for n, v in r.unknowns.items()})
-        row["residual"] = _num(r.residual)
-        row["points"] = {n: _point(v) for n, v in r.points.items()}
+    for i in range(len(lists["beta"])):
+        row = {k: lists[k][i] for k in ("beta", "status", "n_solutions")}
+        row.update({n: _num(lists[n][i]) for n in (*paper.UNKNOWNS, "residual")})
+        row["points"] = {n: [_num(lists[f"{n}_{c}"][i]) for c in "xyz"] for n in paper.POINTS}
         rows.append(row)
     return rows
 
 
-def rows_csv(rows: list[dict]) -> str:
-    buf = io.StringIO()
-    point_cols = [f"{n}_{c}" for n in paper.POINTS for c in "xyz"]
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow([*SWEEP_COLUMNS, *point_cols])
-    for row in rows:
-        flat = [row[c] for c in SWEEP_COLUMNS]
-        flat += [c for n in paper.POINTS for c in row["points"][n]]
-        w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in flat])
-    return buf.getvalue()
+def _json_list(blocks: Iterator[list[dict]]) -> Iterator[str]:
+    """The text of ``json.dumps(rows)`` (one line, NaN refused) for rows given in blocks."""
+    yield "["
+    sep = ""
+    for rows in blocks:
+        if rows:
+            yield sep + ", ".join(json.dumps(r, allow_nan=False) for r in rows)
+            sep = ", "
+    yield "]\n"
+
+
+def _csv_blocks(blocks: Iterator[dict[str, np.ndarray]]) -> Iterator[str]:
+    for k, cols in enumerate(blocks):
+        yield csv_text(cols, header=k == 0)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -237,19 +270,29 @@ def load_source(args) -> hp_design.Design:
         raise UsageError(f"cannot read design file {args.design!r}: {exc.strerror or exc}") from None
 
 
-def hardpoint_sweep_text(args) -> str:
-    """``dws-nb sweep --design/--preset``: the sweep table as CSV or JSON."""
+def hardpoint_sweep_chunks(args) -> Iterator[str]:
+    """``dws-nb sweep --design/--preset``: the sweep table as CSV or JSON text, in blocks of
+    :data:`STREAM_ROWS` rows (rack-major, as ``dws_nb.sweep``'s grid); every argument is
+    checked before the first block."""
     if args.beta is not None or args.set:
         raise UsageError("--beta and --set are for --paper; a design is swept with --travel and --rack")
     if args.travel is None:
         raise UsageError("--travel START:STOP:STEP is required with --design/--preset (use 0:0:1 for a rack sweep)")
     travel = parse_range(args.travel, "--travel")
     rack = parse_range(args.rack, "--rack") if args.rack is not None else np.zeros(1)
-    if travel.size * rack.size > MAX_SWEEP_ROWS:
-        raise UsageError(f"--travel x --rack gives {travel.size * rack.size} rows; "
-                         f"at most {MAX_SWEEP_ROWS} are allowed")
-    table = sweep_design(load_source(args), travel, rack)
-    return table.to_json() if args.format == "json" else table.to_csv()
+    n = travel.size * rack.size
+    if n > MAX_SWEEP_ROWS:
+        raise UsageError(f"--travel x --rack gives {n} rows; at most {MAX_SWEEP_ROWS} are allowed")
+    design = load_source(args)
+
+    def tables():
+        for lo in range(0, n, STREAM_ROWS):
+            i = np.arange(lo, min(lo + STREAM_ROWS, n))
+            yield sweep_design(design, travel[i % travel.size], rack[i // travel.size], grid=False)
+
+    if args.format == "json":
+        return _json_list(t.rows() for t in tables())
+    return (t.to_csv(header=k == 0) for k, t in enumerate(tables()))
 
 
 def metrics_text(args) -> str:
@@ -284,36 +327,55 @@ def _join_range_values(argv: Sequence[str]) -> list[str]:
     return out
 
 
+def _chunks(args) -> Iterator[str]:
+    """The output of the command ``args`` names, as text chunks; arguments are checked
+    before the first chunk (a generator's body would defer them: none is one here)."""
+    if args.command == "solve":
+        result = paper.solve_paper(parse_sets(args.set))
+        if args.format == "json":
+            return iter([json.dumps(solve_json(result, args.all, args.outside), indent=2, allow_nan=False) + "\n"])
+        return iter([solve_table(result, args.all, args.outside) + "\n"])
+    if args.command == "metrics":
+        return iter([metrics_text(args) + "\n"])
+    if not args.paper:
+        return hardpoint_sweep_chunks(args)
+    if args.travel is not None or args.rack is not None:
+        raise UsageError("--travel and --rack are for --design/--preset; the paper's model is swept with --beta")
+    if args.beta is None:
+        raise UsageError("--beta START:STOP:STEP is required with --paper")
+    params = parse_sets(args.set)
+    if "beta" in params:
+        raise UsageError("beta is swept by --beta; do not also --set it")
+    beta = parse_range(args.beta, "--beta")
+    paper.resolve_params(params)  # a refused value is reported before the first row
+    blocks = paper_sweep_blocks(beta, params)
+    return _json_list(_paper_rows(c) for c in blocks) if args.format == "json" else _csv_blocks(blocks)
+
+
+def _error(exc: Exception) -> int:
+    text = " ".join(str(exc).split()) or type(exc).__name__  # one line, whatever the message holds
+    print(f"dws-nb: error: {text}", file=sys.stderr)
+    return 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(_join_range_values(sys.argv[1:] if argv is None else argv))
     try:
         if args.command == "serve":
             return serve(args)
-        if args.command == "solve":
-            result = paper.solve_paper(parse_sets(args.set))
-            if args.format == "json":
-                text = json.dumps(solve_json(result, args.all, args.outside), indent=2, allow_nan=False)
-            else:
-                text = solve_table(result, args.all, args.outside)
-        elif args.command == "metrics":
-            text = metrics_text(args)
-        elif not args.paper:
-            text = hardpoint_sweep_text(args)
-        else:
-            if args.travel is not None or args.rack is not None:
-                raise UsageError("--travel and --rack are for --design/--preset; "
-                                 "the paper's model is swept with --beta")
-            if args.beta is None:
-                raise UsageError("--beta START:STOP:STEP is required with --paper")
-            params = parse_sets(args.set)
-            if "beta" in params:
-                raise UsageError("beta is swept by --beta; do not also --set it")
-            rows = sweep_rows(parse_range(args.beta, "--beta"), params)
-            text = json.dumps(rows, allow_nan=False) if args.format == "json" else rows_csv(rows)
-    except ValueError as exc:  # UsageError, or the core's own check of a value
-        print(f"dws-nb: error: {exc}", file=sys.stderr)
-        return 2
-    sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        out = sys.stdout
+        with np.errstate(all="ignore"):  # undefined outputs are NaN by design; never a warning on stderr
+            for chunk in _chunks(args):
+                out.write(chunk)
+        out.flush()
+    except (ValueError, TypeError) as exc:  # UsageError, or the core's own check of a value
+        return _error(exc)
+    except BrokenPipeError:  # the reader (e.g. `| head`) stopped reading: not an error of ours
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        except (OSError, ValueError, AttributeError):
+            pass
+        return 1
     return 0
 
 
