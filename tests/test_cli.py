@@ -100,3 +100,37 @@ def test_paper_solve_reports_the_steering_axis(capsys):
     axis = json.loads(out)["steering_axis"]
     ref = steering_axis_from_paper(dws_nb.solve_paper())
     assert axis["kpi_deg"] == pytest.approx(float(ref["kpi_deg"])) and set(axis) == {"caster_deg", "kpi_deg"}
+
+
+def test_a_streamed_paper_sweep_keeps_the_branch_across_blocks(capsys, monkeypatch):
+    """Blocks of 5 rows: the rows of paper.sweep_paper, the branch carried over each block's edge."""
+    monkeypatch.setattr(cli, "STREAM_ROWS", 5)
+    beta = cli.parse_range("-1.2:0.8:0.05", "--beta")
+    code, out, err = run(capsys, "sweep", "--paper", "--beta=-1.2:0.8:0.05", "--set", "xRodout=1.75")
+    assert code == 0 and err == ""
+    rows = list(csv.DictReader(io.StringIO(out)))
+    ref = paper.sweep_paper(beta, {"xRodout": 1.75})
+    assert len(rows) == len(ref) == beta.size
+    assert {r["status"] for r in rows} == {"ok", "infeasible"}
+    for row, r in zip(rows, ref):
+        assert row["status"] == r.status and int(row["n_solutions"]) == r.n_solutions
+        for n in paper.UNKNOWNS:
+            assert (row[n] == "") == (not r.ok) and (not r.ok or float(row[n]) == pytest.approx(r.unknowns[n], abs=1e-12))
+    code, out, _ = run(capsys, "sweep", "--paper", "--beta=-1.2:0.8:0.05", "--set", "xRodout=1.75", "--format", "json")
+    data = json.loads(out)
+    assert [d["status"] for d in data] == [r.status for r in ref]
+    for d, r in zip(data, ref):
+        want = r.points["UprightS"].tolist() if r.ok else [None] * 3
+        assert d["points"]["UprightS"] == (pytest.approx(want, abs=1e-12) if r.ok else want)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["solve", "--set", "xUCAout=1e308"], "parameter 'xUCAout' must be within +/-1e+06"),
+    (["solve", "--set", "beta=1e400"], "must be finite"),
+    (["solve", "--set", "beta=5e-324"], "subnormal"),
+    (["sweep", "--paper", "--beta", "1e308:1e308:1"], "--beta START must be within +/-1e+06"),
+    (["sweep", "--paper", "--beta", "0:1:0.5", "--set", "xRodout=1e9"], "parameter 'xRodout' must be within"),
+])
+def test_hostile_numbers_exit_2_with_one_line(capsys, argv, words):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and words in err, err

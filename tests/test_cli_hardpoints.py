@@ -134,3 +134,93 @@ def test_rows_limit(capsys, monkeypatch):
 def test_paper_sweep_still_works(capsys):
     code, out, _ = run(capsys, "sweep", "--paper", "--beta", "-0.5:-0.3:0.1")
     assert code == 0 and out.startswith("beta,status,n_solutions")
+
+
+# ----------------------------------------------------------------------------- hostile files and limits
+
+
+def _one_line_error(capsys, *argv) -> str:
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1 and err.startswith("dws-nb: error:"), (code, out, err)
+    return err
+
+
+def test_a_fifo_is_refused_without_blocking(tmp_path):
+    """Run in a child with a timeout: a reader that opened the FIFO would block for ever."""
+    import os
+    import subprocess
+    import sys
+    fifo = tmp_path / "design.json"
+    os.mkfifo(fifo)
+    p = subprocess.run([sys.executable, "-m", "dws_nb.cli", "metrics", "--design", str(fifo)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and p.stdout == "" and p.stderr.count("\n") == 1
+    assert "is a FIFO (named pipe), not a regular file" in p.stderr
+
+
+@pytest.mark.parametrize("path, kind", [("/dev/zero", "a character device"), ("/dev/null", "a character device")])
+def test_devices_are_refused(capsys, path, kind):
+    assert f"{path}: is {kind}, not a regular file" in _one_line_error(capsys, "metrics", "--design", path)
+
+
+def test_a_directory_is_refused(tmp_path, capsys):
+    assert "is a directory, not a regular file" in _one_line_error(capsys, "metrics", "--design", str(tmp_path))
+
+
+def test_a_file_over_the_size_limit_is_refused_unread(tmp_path, capsys):
+    p = tmp_path / "big.json"
+    with open(p, "wb") as f:
+        f.truncate(D.MAX_DESIGN_BYTES + 1)  # sparse: no need to write it
+    err = _one_line_error(capsys, "metrics", "--design", str(p))
+    assert f"{D.MAX_DESIGN_BYTES + 1} bytes; a design file may have at most {D.MAX_DESIGN_BYTES}" in err
+
+
+def test_deep_nesting_and_wrong_corner_types_are_one_line(tmp_path, capsys):
+    p = tmp_path / "deep.json"
+    p.write_text("[" * 100_000, encoding="utf-8")
+    assert "nested more than 8 levels deep" in _one_line_error(capsys, "metrics", "--design", str(p))
+    data = D.design_to_dict(dws_nb.load_preset("fs_front"))
+    for bad in ([], {}):
+        data["corner"] = bad
+        p.write_text(json.dumps(data), encoding="utf-8")
+        err = _one_line_error(capsys, "metrics", "--design", str(p))
+        assert f"corner: must be one of 'front-left', 'front-right', got {bad!r}" in err
+
+
+def test_a_key_with_a_line_break_still_gives_one_line(tmp_path, capsys):
+    data = D.design_to_dict(dws_nb.load_preset("fs_front"))
+    data["hardpoints"]["bad\nkey"] = [0.0, 0.0, 0.0]
+    p = tmp_path / "nl.json"
+    p.write_text(json.dumps(data), encoding="utf-8")
+    assert "unknown point" in _one_line_error(capsys, "metrics", "--design", str(p))
+
+
+@pytest.mark.parametrize("travel", ["1e308:1e308:1", "-1e308:-1e308:1", "1e7:1e7:1"])
+def test_huge_range_bounds_are_named_without_a_warning(capsys, travel):
+    err = _one_line_error(capsys, "sweep", "--preset", "fs_front", f"--travel={travel}")
+    assert "--travel START must be within +/-1e+06" in err and "Warning" not in err
+
+
+def test_a_streamed_sweep_equals_the_api_table(capsys, monkeypatch):
+    """Blocks of 7 rows across rack values: the same text as the whole table's CSV and JSON."""
+    monkeypatch.setattr(cli, "STREAM_ROWS", 7)
+    d = dws_nb.load_preset("paper_baseline")
+    table = dws_nb.sweep(d, np.linspace(-20.0, 60.0, 9), [-10.0, 0.0, 10.0])
+    assert set(table["status"]) == {"ok", "infeasible"}
+    code, out, _ = run(capsys, "sweep", "--preset", "paper_baseline", "--travel=-20:60:10", "--rack=-10:10:10")
+    assert code == 0 and out == table.to_csv()
+    code, out, _ = run(capsys, "sweep", "--preset", "paper_baseline", "--travel=-20:60:10", "--rack=-10:10:10",
+                       "--format", "json")
+    assert code == 0 and out == table.to_json() + "\n"
+
+
+def test_csv_quoting_round_trips():
+    from dws_nb.corner.sweep import csv_text
+    msgs = np.array(["a,b", 'say "hi"', "line\nbreak", "cr\rx", "", "plain"], dtype=object)
+    x = np.array([1.0, -0.0, np.nan, np.inf, 1e-300, 2.5])
+    text = csv_text({"m": msgs, "x": x, "c": np.full(6, 3.0)})
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    assert rows[0] == ["m", "x", "c"]
+    assert [r[0] for r in rows[1:]] == msgs.tolist()
+    assert [r[1] for r in rows[1:]] == ["1.0", "-0.0", "", "", "1e-300", "2.5"]
+    assert {r[2] for r in rows[1:]} == {"3.0"}
