@@ -146,6 +146,8 @@ def as_finite(value: ArrayLike, label: str, *, limit: float = MAX_MAGNITUDE, rea
         except OverflowError:
             raise ValueError(f"{label} must be within +/-{limit:g} ({reason}), got an integer too large for a float"
                              ) from None
+    if kind == "f" and a.dtype.itemsize < 8:
+        a = a.astype(np.float64)  # exact; compared in its own type the limit would overflow float16
     if kind in "fO" and not np.isfinite(a).all():
         if not allow_nan or np.isinf(a).any():
             raise ValueError(f"{label} must be finite, got {short_repr(value)}")

@@ -273,3 +273,111 @@ def test_an_integer_too_large_for_a_float_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match=r"tire.loaded_radius: must be within \+/-5000 .*an integer too large"):
         D.load_design(f)
     assert data  # the preset itself is untouched
+
+
+# ----------------------------------------------------------------------------- hostile files and limits
+
+
+def _error(tmp_path, data) -> str:
+    with pytest.raises(ValueError) as exc:
+        dws_nb.load_design(write(tmp_path, data))
+    msg = str(exc.value)
+    assert "\n" not in msg
+    return msg
+
+
+def test_a_hardpoint_beyond_5_m_of_the_wheel_centre_is_refused_with_the_distance(tmp_path):
+    data = preset_dict("fs_front")
+    w = data["hardpoints"]["wheel_center"]
+    data["hardpoints"]["damper_chassis"] = [w[0], w[1], w[2] + 5000.5]
+    msg = _error(tmp_path, data)
+    assert "hardpoints.damper_chassis: 5000.5 mm from wheel_center; at most 5000 mm is accepted" in msg
+    assert "MAX_HARDPOINT_DISTANCE_MM" in msg
+    data["hardpoints"]["damper_chassis"] = [w[0], w[1], w[2] + 4999.0]  # inside the rule: a design
+    assert D.design_from_dict(data).damper_chassis[2] == w[2] + 4999.0
+
+
+@pytest.mark.parametrize("value", [1e20, 1e17, -2e5, 1e308])
+def test_coordinates_beyond_the_absolute_limit_are_refused(tmp_path, value):
+    """The issue's 1e20 mm design loaded and its "ok" rows changed link lengths by 9.57 mm."""
+    data = preset_dict("paper_baseline")
+    data["hardpoints"]["uca_front"][0] = value
+    msg = _error(tmp_path, data)
+    assert "hardpoints.uca_front: must be three finite numbers [x, y, z] in mm, each within +/-100000" in msg
+    assert "MAX_COORDINATE_MM" in msg
+
+
+def test_moving_the_whole_design_far_away_is_refused_by_the_absolute_limit():
+    d = dws_nb.load_preset("fs_front")
+    far = {n: p + [2e5, 0.0, 0.0] for n, p in d.hardpoints.items()}
+    with pytest.raises(ValueError, match=r"hardpoints.wheel_center: must be three finite numbers .* within \+/-100000"):
+        dataclasses.replace(d, **far)
+    near = {n: p + [9e4, 0.0, 0.0] for n, p in d.hardpoints.items()}  # 90 m ahead: still a design
+    moved = dataclasses.replace(d, **near)
+    assert dws_nb.design_metrics(moved)["camber_deg"] == pytest.approx(dws_nb.design_metrics(d)["camber_deg"],
+                                                                      abs=1e-9)
+
+
+@pytest.mark.parametrize("corner", [[], {}, 1, None, True, ["front-left"]])
+def test_corner_of_the_wrong_type_is_one_clear_error(tmp_path, corner):
+    data = preset_dict()
+    data["corner"] = corner
+    assert f"corner: must be one of 'front-left', 'front-right', got {corner!r}" in _error(tmp_path, data)
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("damper_outer_on", [], "damper_outer_on: must be one of 'lca', 'uca', 'upright', got []"),
+    ("damper_outer_on", {"a": 1}, "damper_outer_on: must be one of"),
+    ("units", ["mm"], "units: must be 'mm', got ['mm']"),
+    ("axes", {}, "axes: must be 'ISO8855'"),
+    ("name", ["x"], "name: must be a string"),
+    ("hardpoints", [], "hardpoints: must be an object"),
+    ("tire", [1], "tire: must be an object"),
+    ("vehicle", "fast", "vehicle: must be an object"),
+])
+def test_every_top_level_key_is_type_checked(tmp_path, key, value, words):
+    data = preset_dict()
+    data[key] = value
+    assert words in _error(tmp_path, data)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("[" * 100_000, "nested more than 8 levels deep"),
+    ("{" * 9, "nested more than 8 levels deep"),
+    ('{"name": "' + "[" * 50 + '"}', "units: missing"),  # brackets inside a string do not count
+    ("\ufeff{}", "byte order mark"),
+    ("", "not valid JSON"),
+    ('{"units": "mm"', "not valid JSON"),
+    ('{"units": 1' + "0" * 5000 + "}", "Exceeds the limit"),  # Python's int-string limit, as one error
+])
+def test_hostile_texts_are_one_clear_error(tmp_path, text, words):
+    assert words in _error(tmp_path, text)
+
+
+def test_oversize_text_is_refused_before_parsing():
+    with pytest.raises(ValueError, match=f"a design file may have at most {D.MAX_DESIGN_BYTES}"):
+        D.design_from_json(" " * (D.MAX_DESIGN_BYTES + 1))
+    with pytest.raises(TypeError, match="the design text must be a str, got bytes"):
+        D.design_from_json(b"{}")
+
+
+def test_load_design_refuses_what_is_not_a_regular_file(tmp_path):
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="is a FIFO"):  # checked before opening: does not block
+        dws_nb.load_design(fifo)
+    with pytest.raises(ValueError, match="is a directory"):
+        dws_nb.load_design(tmp_path)
+    with pytest.raises(ValueError, match="is a character device"):
+        dws_nb.load_design("/dev/zero")
+
+
+@pytest.mark.parametrize("value, words", [
+    (1e308, "tire.loaded_radius: must be within +/-5000"),
+    (True, "tire.loaded_radius: must be a number, got True"),
+    ("279", "tire.loaded_radius: must be a number, got '279'"),
+])
+def test_loaded_radius_is_checked(tmp_path, value, words):
+    data = preset_dict()
+    data["tire"]["loaded_radius"] = value
+    assert words in _error(tmp_path, data)

@@ -270,3 +270,96 @@ def test_booleans_are_not_numbers():
 def test_a_previous_of_the_wrong_shape_is_named():
     with pytest.raises(ValueError, match=r"previous must broadcast to the parameters' shape \(2,\)"):
         dws_nb.solve_paper(beta=np.array([-0.4, -0.3]), previous=np.zeros((3, 6)))
+
+
+# ----------------------------------------------------------------------------- hostile input (issue 9)
+
+
+@pytest.mark.parametrize("params", ["abc", [("beta", 0.1)], 5, True, [], 0, np.zeros(3)])
+def test_params_must_be_a_mapping(params):
+    with pytest.raises(TypeError, match="params must be a mapping of Table 2 names to values"):
+        dws_nb.solve_paper(params)
+    with pytest.raises(TypeError, match="params must be a mapping"):
+        dws_nb.track_paper([0.0, 0.1], params)
+
+
+@pytest.mark.parametrize("value, words", [
+    (10**400, "must be within +/-1e+06"),
+    (-10**400, "must be within +/-1e+06"),
+    (1e308, "must be within +/-1e+06"),
+    ("1.8", "must be a number or an array of numbers, got a string '1.8'"),
+    (b"1", "got a string b'1'"),
+    (np.array(["1.0"]), "got an array of <U3"),
+    (np.datetime64("2020-01-01"), "got an array of datetime64"),
+    (np.complex128(0.1 + 5j), "got a complex number"),
+    ([1.0, 2j], "got an array of complex128"),
+    (np.array([1.0, None], dtype=object), "got None"),
+    (5e-324, "subnormal"),
+    (np.zeros((1,) * 33), "has 33 dimensions; at most 16"),
+])
+def test_every_parameter_takes_real_numbers_only(value, words):
+    import re
+    for name in ("beta", "xUCAout", "tzcr"):
+        with pytest.raises(ValueError, match=re.escape(f"parameter {name!r} ") + ".*" + re.escape(words)):
+            dws_nb.solve_paper(**{name: value})
+        with pytest.raises(ValueError, match=re.escape(words)):
+            dws_nb.solve_paper({name: value})
+
+
+def test_a_broadcast_too_large_is_refused_before_allocating():
+    with pytest.raises(ValueError, match=r"has shape \(100000, 100000\), 10000000000 elements; at most 10000000"):
+        dws_nb.solve_paper(beta=np.zeros((10**5, 1)), xRodout=np.ones((1, 10**5)))
+
+
+@pytest.mark.parametrize("value", [1e308, 1e200, 1e154, -1e308, np.inf, 10**400])
+def test_a_huge_previous_is_refused_never_a_changed_status(value):
+    with pytest.raises(ValueError, match=r"previous (must be within|must be finite)"):
+        dws_nb.solve_paper(previous=np.full(6, value))
+    with pytest.raises(ValueError, match=r"previous\['beta_cuc'\] must be"):
+        dws_nb.solve_paper(previous=dict(zip(paper.UNKNOWNS, [value] + [0.0] * 5)))
+
+
+def test_a_finite_previous_changes_only_the_choice():
+    """Over random Table 2 sets and random finite previous values (up to the limit): the
+    status and the solution count are those without previous, and the chosen solution is
+    one of the solutions."""
+    rng = np.random.default_rng(9)
+    for _ in range(200):
+        ov = {"beta": float(rng.uniform(-1.2, 0.6)), "xRodout": float(rng.uniform(1.4, 2.2))}
+        ref = dws_nb.solve_paper(**ov)
+        prev = rng.choice([1.0, 1e3, 1e6]) * rng.uniform(-1, 1, 6)
+        prev[rng.random(6) < 0.2] = np.nan  # NaN: no preference
+        r = dws_nb.solve_paper(**ov, previous=prev)
+        assert (r.status, r.n_solutions) == (ref.status, ref.n_solutions)
+        if r.n_solutions:
+            chosen = np.array([r.unknowns[n] for n in paper.UNKNOWNS])
+            assert min(np.max(np.abs(chosen - [a.unknowns[n] for n in paper.UNKNOWNS])) for a in ref.solutions) < 1e-12
+    arr = dws_nb.solve_paper(beta=np.linspace(-1, 0.5, 50), previous=np.full((50, 6), 1e6))
+    assert np.array_equal(arr.n_solutions, dws_nb.solve_paper(beta=np.linspace(-1, 0.5, 50)).n_solutions)
+
+
+@pytest.mark.parametrize("previous, words", [
+    (np.zeros((2, 6)), r"previous must be six values \(shape \(6,\)\) for scalar parameters, got shape \(2, 6\)"),
+    (np.full(6, 0.1 + 1j), "previous must be a real number or an array of real numbers"),
+    ({**dict.fromkeys(paper.UNKNOWNS, 0.0), "beta_cr": [0.0, 1.0]}, r"previous\['beta_cr'\] must be one number for scalar parameters, got shape \(2,\)"),
+    ({**dict.fromkeys(paper.UNKNOWNS, 0.0), "gamma_cr": "0"}, r"previous\['gamma_cr'\] must be a number"),
+    (np.array([True] * 6), "previous must be a number, got a boolean"),
+])
+def test_a_misshapen_or_non_numeric_previous_is_named(previous, words):
+    with pytest.raises(ValueError, match=words):
+        dws_nb.solve_paper(previous=previous)
+
+
+def test_sweeps_take_the_same_door():
+    with pytest.raises(ValueError, match="beta must be within"):
+        dws_nb.sweep_paper([10**400])
+    with pytest.raises(ValueError, match="beta must be a number, got a boolean"):
+        dws_nb.sweep_paper([True])
+    with pytest.raises(ValueError, match="beta must be a 1-D sequence"):
+        dws_nb.track_paper(0.1)
+    with pytest.raises(ValueError, match="previous must be within"):
+        dws_nb.track_paper([0.0, 0.1], previous=np.full(6, 1e300))
+    with pytest.raises(ValueError, match=r"the other parameters must be scalars or broadcast to beta's shape \(2,\)"):
+        dws_nb.track_paper([0.0, 0.1], xRodout=np.ones((3, 1)))
+    tracked, counts = dws_nb.track_paper(np.array([], dtype=np.float64))
+    assert tracked.shape == (0, 6) and counts.shape == (0,)

@@ -141,8 +141,10 @@ def _preference(value, label: str, shape: tuple, given: tuple | None = None):
         a = np.broadcast_to(np.where(np.isnan(a), 0.0, a), shape)
     except ValueError:
         got = f"shape {given if given is not None else a.shape}"
-        want = "be six values (shape (6,)) for scalar parameters" if shape == () else \
-            f"broadcast to the parameters' shape {shape} (with a last axis of 6)"
+        if shape != ():
+            want = f"broadcast to the parameters' shape {shape}" + (" (with a last axis of 6)" if given else "")
+        else:
+            want = "be six values (shape (6,)) for scalar parameters" if given else "be one number for scalar parameters"
         raise ValueError(f"{label} must {want}, got {got}") from None
     return float(a) if shape == () else a
 
