@@ -115,7 +115,8 @@ def test_a_streamed_paper_sweep_keeps_the_branch_across_blocks(capsys, monkeypat
     for row, r in zip(rows, ref):
         assert row["status"] == r.status and int(row["n_solutions"]) == r.n_solutions
         for n in paper.UNKNOWNS:
-            assert (row[n] == "") == (not r.ok) and (not r.ok or float(row[n]) == pytest.approx(r.unknowns[n], abs=1e-12))
+            assert (row[n] == "") == (not r.ok)
+            assert not r.ok or float(row[n]) == pytest.approx(r.unknowns[n], abs=1e-12)
     code, out, _ = run(capsys, "sweep", "--paper", "--beta=-1.2:0.8:0.05", "--set", "xRodout=1.75", "--format", "json")
     data = json.loads(out)
     assert [d["status"] for d in data] == [r.status for r in ref]

@@ -341,7 +341,8 @@ def test_a_finite_previous_changes_only_the_choice():
 @pytest.mark.parametrize("previous, words", [
     (np.zeros((2, 6)), r"previous must be six values \(shape \(6,\)\) for scalar parameters, got shape \(2, 6\)"),
     (np.full(6, 0.1 + 1j), "previous must be a real number or an array of real numbers"),
-    ({**dict.fromkeys(paper.UNKNOWNS, 0.0), "beta_cr": [0.0, 1.0]}, r"previous\['beta_cr'\] must be one number for scalar parameters, got shape \(2,\)"),
+    ({**dict.fromkeys(paper.UNKNOWNS, 0.0), "beta_cr": [0.0, 1.0]},
+     r"previous\['beta_cr'\] must be one number for scalar parameters, got shape \(2,\)"),
     ({**dict.fromkeys(paper.UNKNOWNS, 0.0), "gamma_cr": "0"}, r"previous\['gamma_cr'\] must be a number"),
     (np.array([True] * 6), "previous must be a number, got a boolean"),
 ])

@@ -139,13 +139,12 @@ def _preference(value, label: str, shape: tuple, given: tuple | None = None):
     a = as_finite(value, label, allow_nan=True)
     try:
         a = np.broadcast_to(np.where(np.isnan(a), 0.0, a), shape)
-    except ValueError:
-        got = f"shape {given if given is not None else a.shape}"
-        if shape != ():
+    except ValueError:  # ``given``: the shape of an array ``previous`` (..., 6); None for a mapping's value
+        if shape:
             want = f"broadcast to the parameters' shape {shape}" + (" (with a last axis of 6)" if given else "")
         else:
-            want = "be six values (shape (6,)) for scalar parameters" if given else "be one number for scalar parameters"
-        raise ValueError(f"{label} must {want}, got {got}") from None
+            want = ("be six values (shape (6,))" if given else "be one number") + " for scalar parameters"
+        raise ValueError(f"{label} must {want}, got shape {given or a.shape}") from None
     return float(a) if shape == () else a
 
 
