@@ -25,8 +25,8 @@ from .corner import metrics as hp_metrics
 from .corner.from_paper import steering_axis_from_paper
 from .corner.sweep import csv_text
 from .corner.sweep import json_number as _num
-from .geometry import as_finite
 from .corner.sweep import sweep as sweep_design
+from .geometry import as_finite
 
 NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
 #: The most rows one sweep may have.

@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 import json
-import math
 import os
 import re
 import stat
@@ -140,8 +139,8 @@ class Vehicle:
             value = getattr(self, key)
             if value is None:
                 continue
-            v = _number(value, f"vehicle.{key}", errors, *(() if key in _VEHICLE_MM_KEYS else (MAX_MAGNITUDE,
-                                                                                              MAGNITUDE_REASON)))
+            limit = () if key in _VEHICLE_MM_KEYS else (MAX_MAGNITUDE, MAGNITUDE_REASON)  # mm, or N/mm and a share
+            v = _number(value, f"vehicle.{key}", errors, *limit)
             if v is None:
                 continue
             if key == "front_brake_fraction":

@@ -46,9 +46,13 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
 
     Raises
     ------
+    TypeError
+        ``params`` is not a mapping (or None).
     ValueError
-        An unknown parameter name, a non-finite value, shapes that do not broadcast, or a
-        malformed ``previous``.
+        An unknown parameter name, a value the number door refuses (not a real number, not
+        finite, beyond ``MAX_MAGNITUDE``: see :func:`dws_nb.geometry.as_finite`), shapes
+        that do not broadcast or broadcast beyond ``MAX_ELEMENTS``, or a malformed
+        ``previous``.  A NaN in ``previous`` means no preference.
     """
     p = resolve_params(params, **overrides)
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
