@@ -142,8 +142,10 @@ def solve_table(result: paper.PaperSolution, all_solutions: bool, outside: bool)
 
 SWEEP_COLUMNS = ("beta", "status", "n_solutions", *paper.UNKNOWNS, "residual")
 #: Rows solved, formatted and written per block when a sweep streams to stdout: the memory
-#: a sweep takes is bounded by one block (some 15 MB of text), whatever its length.
-STREAM_ROWS = 32768
+#: a sweep takes is bounded by one block (some 4 MB of text), whatever its length.  Measured
+#: (benchmarks/bench_cli.py): 8192 keeps the peak near 200 MB for a million rows at the
+#: same speed; 32768 let the allocator's peak creep from 260 to 450 MB.
+STREAM_ROWS = 8192
 
 
 def paper_sweep_blocks(beta: np.ndarray, params: dict[str, float]) -> Iterator[dict[str, np.ndarray]]:
