@@ -381,3 +381,12 @@ def test_loaded_radius_is_checked(tmp_path, value, words):
     data = preset_dict()
     data["tire"]["loaded_radius"] = value
     assert words in _error(tmp_path, data)
+
+
+def test_an_edit_the_solver_cannot_move_is_refused_like_a_file():
+    """dataclasses.replace runs the solver's own check too: no Design value fails every solve."""
+    d = dws_nb.load_preset("fs_front")
+    with pytest.raises(ValueError, match="invalid design: the linkage moves less than"):
+        dataclasses.replace(d, uca_rear=[204.564819, 37.940485, 247.723264])
+    with pytest.raises(ValueError, match=r"invalid design: damper_outer_on: must be one of .* got \['lca'\]"):
+        dataclasses.replace(d, damper_outer_on=np.array(["lca"]))

@@ -236,9 +236,6 @@ def test_fuzz_solve_corner_and_lca_angle():
         angle = pick(rng, bad) if rng.random() < 0.3 else plausible_value(rng, -1.0, 1.0)
         with refused_or_done("lca_angle_rad", "rack_mm"):
             check_corner(solve_lca_angle(d, angle, rack), d)
-    for design in (None, "fs_front", {}, dws_nb.load_preset):
-        with pytest.raises(ValueError, match="design must be a dws_nb Design"):
-            dws_nb.solve_corner(design, 0.0)
 
 
 def test_fuzz_sweep_and_design_metrics():
@@ -258,6 +255,27 @@ def test_fuzz_sweep_and_design_metrics():
             assert table.to_csv().count("\n") == table.n_rows + 1
         metrics = dws_nb.design_metrics(d)
         assert np.isfinite(metrics["camber_deg"])
+
+
+def test_fuzz_design_values():
+    """Hostile values for every field of a Design (``dataclasses.replace`` validates like a file)."""
+    rng = rng_for("design values")
+    bad = hostile_values()
+    fields = [*D.POINT_NAMES, *D.DAMPER_POINT_NAMES, "loaded_radius", "corner", "name", "damper_outer_on", "vehicle"]
+    for _ in range(N):
+        d = moved_design(rng)
+        key = pick(rng, fields)
+        value = pick(rng, bad) if rng.random() < 0.6 else [pick(rng, bad), 0.0, 0.0]
+        try:
+            changed = D.dataclasses.replace(d, **{key: value})
+        except ValueError as exc:
+            refusal_names(exc, key)
+            continue
+        check_corner(dws_nb.solve_corner(changed, 10.0, 0.0), changed, 10.0)
+    for entry in (dws_nb.design_metrics, dws_nb.sweep, dws_nb.solve_corner):
+        for design in (None, "fs_front", {}, D.design_to_dict(dws_nb.load_preset("fs_front"))):
+            with pytest.raises(ValueError, match="design must be a dws_nb Design"):
+                entry(design)
 
 
 # ----------------------------------------------------------------------------- design files

@@ -360,7 +360,9 @@ def test_sweeps_take_the_same_door():
         dws_nb.track_paper(0.1)
     with pytest.raises(ValueError, match="previous must be within"):
         dws_nb.track_paper([0.0, 0.1], previous=np.full(6, 1e300))
-    with pytest.raises(ValueError, match=r"the other parameters must be scalars or broadcast to beta's shape \(2,\)"):
+    with pytest.raises(ValueError, match=r"only beta is swept: the other parameters must be scalars, got arrays"):
         dws_nb.track_paper([0.0, 0.1], xRodout=np.ones((3, 1)))
+    with pytest.raises(ValueError, match=r"only beta is swept"):
+        dws_nb.sweep_paper([0.0, 0.1], {"xRodout": np.ones(2)})
     tracked, counts = dws_nb.track_paper(np.array([], dtype=np.float64))
     assert tracked.shape == (0, 6) and counts.shape == (0,)

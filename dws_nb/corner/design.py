@@ -213,7 +213,7 @@ class Design:
         if any(has) and not all(has):
             missing = DAMPER_POINT_NAMES[has.index(False)]
             errors.append(f"hardpoints.{missing}: missing; a damper needs both damper_chassis and damper_outer")
-        if all(has) and self.damper_outer_on not in DAMPER_BODIES:
+        if all(has) and (not isinstance(self.damper_outer_on, str) or self.damper_outer_on not in DAMPER_BODIES):
             errors.append(f"damper_outer_on: must be one of {', '.join(map(repr, DAMPER_BODIES))} when the damper "
                           f"points are given, got {_short(self.damper_outer_on)}")
         if not any(has) and self.damper_outer_on is not None:
@@ -223,6 +223,9 @@ class Design:
             errors.append(f"vehicle: must be a Vehicle, got {type(self.vehicle).__name__}")
         _raise(errors)
         _raise(_geometry_errors(self))
+        # A design is accepted only if the solver can work with it (it checks the arms can
+        # move the wheel at all), so no design, loaded or edited, fails every later solve.
+        model(self)
 
     @property
     def side(self) -> int:
@@ -453,9 +456,6 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
             loaded_radius=tire["loaded_radius"],
             vehicle=Vehicle(**{k: vehicle[k] for k in _VEHICLE_KEYS if k in vehicle}),
         )
-        # A design is accepted only if the solver can work with it (it checks the arms
-        # can move the wheel at all), so a loaded design never fails every later solve.
-        model(design)
     except ValueError as exc:
         raise ValueError(f"{source}: {str(exc).removeprefix('invalid design: ')}") from None
     return design

@@ -162,11 +162,11 @@ def track_paper(beta: ArrayLike, params: Mapping[str, ArrayLike] | None = None, 
     found, so the branch is picked up again where the linkage re-assembles.
     """
     values = _betas(beta)
-    p = resolve_params(_swept(params, overrides), beta=values)
-    if p["beta"].shape != values.shape:
-        raise ValueError(f"the other parameters must be scalars or broadcast to beta's shape {values.shape}, "
-                         f"got the shape {p['beta'].shape}")
-    cands, valid = _candidates(_kernel(V.ARRAY, p, (0.0,) * 6))
+    fixed = resolve_params(_swept(params, overrides))
+    if isinstance(fixed["beta"], np.ndarray):  # one array among them makes every value an array
+        raise ValueError(f"only beta is swept: the other parameters must be scalars, got arrays of shape "
+                         f"{fixed['beta'].shape}")
+    cands, valid = _candidates(_kernel(V.ARRAY, resolve_params(fixed, beta=values), (0.0,) * 6))
     ref = np.asarray(_reference(previous, ()), dtype=np.float64)
     out = np.full((values.size, 6), np.nan)
     for k in range(values.size):
