@@ -74,14 +74,16 @@ class SweepTable(Mapping):
         for start, pose, met in self._blocks:
             codes = np.asarray(pose.status_code)
             flags = np.asarray(met.flags)
-            for j in range(codes.shape[0]):
+            block = [""] * codes.shape[0]  # an ok row with every output defined says nothing
+            for j in np.flatnonzero((codes != STATUS_OK) | (flags != 0)).tolist():
                 parts = []
                 if codes[j] != STATUS_OK:
                     parts.append(message_at(pose, (j,)))
                 note = M._note(int(flags[j]), met.data)
                 if note:
                     parts.append(note)
-                out.append("; ".join(parts))
+                block[j] = "; ".join(parts)
+            out += block
         return out
 
     def rows(self) -> list[dict]:
