@@ -21,7 +21,7 @@ __all__ = [
     "MAX_ELEMENTS",
     "MAX_MAGNITUDE",
     "MAX_NDIM",
-    "MIN_NORMAL",
+    "MIN_MAGNITUDE",
     "as_finite",
     "broadcast_shape",
     "check_shape",
@@ -55,9 +55,10 @@ def as_vectors(points: ArrayLike, name: str = "points") -> Array:
 #: length or angle of a suspension, and the solvers' squares and products of inputs (up
 #: to 1e12 here) stay far from float overflow (1.8e308).
 MAX_MAGNITUDE = 1e6
-#: The smallest non-zero magnitude accepted: the smallest normal float.  Subnormal numbers
-#: (below 2.2e-308) carry fewer significant digits and overflow when divided into.
-MIN_NORMAL = float(np.finfo(np.float64).tiny)
+#: The smallest non-zero magnitude accepted.  No length or angle is that small, and the
+#: solvers multiply inputs into divisors: two inputs below it could leave a divisor under
+#: 1e-300 whose quotient overflows (subnormal numbers, below 2.2e-308, would on their own).
+MIN_MAGNITUDE = 1e-100
 #: The most elements an input array, or the broadcast of several inputs, may have.  It is
 #: checked on the shape before anything of that shape is allocated: a solve keeps some 50
 #: floats per element (about 4 GB at this limit), so larger requests would exhaust memory.
@@ -99,7 +100,7 @@ def as_finite(value: ArrayLike, label: str, *, limit: float = MAX_MAGNITUDE, rea
     """The one door for numbers: ``value`` as a float array, or ``ValueError`` naming ``label``.
 
     Accepted: Python and numpy integers and floats, and (nested) sequences or arrays of
-    them, each finite, zero or normal (not subnormal, see :data:`MIN_NORMAL`) and at most
+    them, each finite, zero or at least :data:`MIN_MAGNITUDE` in magnitude and at most
     ``limit`` in magnitude (default :data:`MAX_MAGNITUDE`; ``reason`` says why in the
     error), with at most :data:`MAX_ELEMENTS` elements and :data:`MAX_NDIM` dimensions.
     Refused: booleans (``True`` is not a length or an angle), strings and bytes (no silent
@@ -113,7 +114,7 @@ def as_finite(value: ArrayLike, label: str, *, limit: float = MAX_MAGNITUDE, rea
         is returned as is, not copied.
     """
     if type(value) is float or type(value) is int:  # the common case, kept fast
-        if -limit <= value <= limit and not 0 < abs(value) < MIN_NORMAL:
+        if -limit <= value <= limit and not 0 < abs(value) < MIN_MAGNITUDE:
             return np.asarray(float(value))
     else:
         why = _not_real(value)
@@ -155,10 +156,10 @@ def as_finite(value: ArrayLike, label: str, *, limit: float = MAX_MAGNITUDE, rea
     if too_big.any():
         raise ValueError(f"{label} must be within +/-{limit:g} ({reason}), got {a[too_big].flat[0]:.6g}")
     if kind in "fO":
-        tiny = (a != 0.0) & (np.abs(a) < MIN_NORMAL)
+        tiny = (a != 0.0) & (np.abs(a) < MIN_MAGNITUDE)
         if tiny.any():
-            raise ValueError(f"{label} must be 0 or at least {MIN_NORMAL:.3g} in magnitude (a subnormal float), "
-                             f"got {float(a[tiny].flat[0])!r}")
+            raise ValueError(f"{label} must be 0 or at least {MIN_MAGNITUDE:g} in magnitude (dws_nb.geometry."
+                             f"MIN_MAGNITUDE: no length or angle is smaller), got {float(a[tiny].flat[0])!r}")
     return a if a.dtype == np.float64 else a.astype(np.float64)
 
 

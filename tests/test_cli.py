@@ -128,7 +128,7 @@ def test_a_streamed_paper_sweep_keeps_the_branch_across_blocks(capsys, monkeypat
 @pytest.mark.parametrize("argv, words", [
     (["solve", "--set", "xUCAout=1e308"], "parameter 'xUCAout' must be within +/-1e+06"),
     (["solve", "--set", "beta=1e400"], "must be finite"),
-    (["solve", "--set", "beta=5e-324"], "subnormal"),
+    (["solve", "--set", "beta=5e-324"], "must be 0 or at least 1e-100 in magnitude"),
     (["sweep", "--paper", "--beta", "1e308:1e308:1"], "--beta START must be within +/-1e+06"),
     (["sweep", "--paper", "--beta", "0:1:0.5", "--set", "xRodout=1e9"], "parameter 'xRodout' must be within"),
 ])

@@ -63,7 +63,7 @@ def plausible_value(rng, low: float, high: float, scalar_only: bool = False):
     """A number or an array of numbers the door accepts, some at its edges."""
     kind = rng.integers(8)
     if kind == 0:
-        return float(rng.choice([0.0, -0.0, dws_nb.geometry.MIN_NORMAL, 1e6, -1e6, 1e-12]))
+        return float(rng.choice([0.0, -0.0, dws_nb.geometry.MIN_MAGNITUDE, 1e6, -1e6, 1e-12]))
     if kind == 1:
         return int(rng.integers(-5, 6))
     if kind in (2, 3) or scalar_only:

@@ -69,7 +69,7 @@ def test_unit_keeps_zero_vectors_zero():
 
 
 @pytest.mark.parametrize("value", [0, 1, -3, 2.5, np.float32(1.5), np.int8(-4), np.uint64(7), [1, 2.0], np.arange(4),
-                                   np.zeros((2, 3), np.float16), -1e6, 1e6, 0.0, -0.0, g.MIN_NORMAL])
+                                   np.zeros((2, 3), np.float16), -1e6, 1e6, 0.0, -0.0, g.MIN_MAGNITUDE, -1e-100])
 def test_the_door_accepts_real_numbers(value):
     a = g.as_finite(value, "x")
     assert a.dtype == np.float64 and a.shape == np.shape(value)
@@ -105,7 +105,9 @@ def test_the_door_does_not_copy_a_float_array():
     (10**400, "got an integer too large for a float"),
     ([1, 10**400], "got an integer too large for a float"),
     (np.array([np.iinfo(np.int64).min]), "x must be within +/-1e+06 (dws_nb.geometry.MAX_MAGNITUDE"),
-    (5e-324, "x must be 0 or at least 2.23e-308 in magnitude (a subnormal float)"),
+    (5e-324, "x must be 0 or at least 1e-100 in magnitude (dws_nb.geometry.MIN_MAGNITUDE"),
+    (np.array([1.0, -9.9e-101]), "x must be 0 or at least 1e-100 in magnitude"),
+    (2.2250738585072014e-308, "x must be 0 or at least 1e-100"),
     (np.zeros((1,) * 17), "x has 17 dimensions; at most 16 are accepted"),
 ])
 def test_the_door_refuses_what_is_not_a_real_number_naming_it(value, words):

@@ -294,7 +294,8 @@ def test_params_must_be_a_mapping(params):
     (np.complex128(0.1 + 5j), "got a complex number"),
     ([1.0, 2j], "got an array of complex128"),
     (np.array([1.0, None], dtype=object), "got None"),
-    (5e-324, "subnormal"),
+    (5e-324, "must be 0 or at least 1e-100 in magnitude"),
+    (2.2250738585072014e-308, "must be 0 or at least 1e-100 in magnitude"),
     (np.zeros((1,) * 33), "has 33 dimensions; at most 16"),
 ])
 def test_every_parameter_takes_real_numbers_only(value, words):

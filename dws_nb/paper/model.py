@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..geometry import (
     MAX_MAGNITUDE,
-    MIN_NORMAL,
+    MIN_MAGNITUDE,
     as_finite,
     broadcast_shape,
     short_repr,
@@ -368,7 +368,7 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
             merged[name] = value
     scalars: dict[str, float] = {}
     arrays: dict[str, Array] = {}
-    low, high = MIN_NORMAL, MAX_MAGNITUDE
+    low, high = MIN_MAGNITUDE, MAX_MAGNITUDE
     for name, value in merged.items():
         # the common case, kept fast: a plain float or int the door would accept as it is
         if (type(value) is float or type(value) is int) and (low <= value <= high or -high <= value <= -low

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
 from .kernel import _candidates, _choose, _kernel, _points_array
-from ..geometry import MAX_MAGNITUDE, MIN_NORMAL, as_finite
+from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
 
@@ -138,7 +138,7 @@ def _reference(previous, shape: tuple) -> tuple:
 
 def _preference(value, label: str, shape: tuple, given: tuple | None = None):
     """One reference angle: NaN -> 0, broadcast to ``shape``; a Python float for ``()``."""
-    if type(value) is float and not abs(value) > MAX_MAGNITUDE and not 0 < abs(value) < MIN_NORMAL and shape == ():
+    if type(value) is float and not abs(value) > MAX_MAGNITUDE and not 0 < abs(value) < MIN_MAGNITUDE and shape == ():
         return 0.0 if value != value else value  # the common case, kept fast (NaN passes both tests)
     a = as_finite(value, label, allow_nan=True)
     try:
