@@ -12,6 +12,7 @@ import csv
 import io
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -27,7 +28,13 @@ from .corner.from_paper import steering_axis_from_paper
 from .corner.sweep import json_number as _num
 from .corner.sweep import sweep as sweep_design
 
-NOTEBOOK = Path("notebooks") / "DWS_Explorer.ipynb"
+#: The app's own directory: its notebook and its Voila page template ship there.
+UI_DIR = Path(__file__).resolve().parent / "ui"
+#: ``dws-nb serve``: kernels kept pre-heated, seconds before an idle kernel of a closed page
+#: is shut down, and the longest time between two culling checks (s).
+SERVE_POOL_SIZE = 1
+SERVE_CULL_IDLE_S = 120.0
+SERVE_CULL_INTERVAL_S = 30
 #: The most rows one sweep may have.
 MAX_SWEEP_ROWS = 1_000_000
 
@@ -195,31 +202,57 @@ def _parser() -> argparse.ArgumentParser:
     v = sub.add_parser("serve", help="serve the DWS Explorer with Voila and print its address")
     v.add_argument("--port", type=int, default=8866)
     v.add_argument("--host", default="127.0.0.1")
-    v.add_argument("--notebook", default=None, help="the explorer notebook (default: the project's own)")
+    v.add_argument("--notebook", default=None, help="the explorer notebook (default: the one shipped in dws_nb)")
+    v.add_argument("--pool-size", type=int, default=SERVE_POOL_SIZE,
+                   help=f"kernels kept pre-heated (the app already built) for the next pages; default {SERVE_POOL_SIZE}")
+    v.add_argument("--cull-idle", type=float, default=SERVE_CULL_IDLE_S, metavar="SECONDS",
+                   help="shut down the kernel of a closed page after this many idle seconds; "
+                        f"default {SERVE_CULL_IDLE_S:g}")
     return ap
 
 
 def explorer_notebook(path: str | None = None) -> Path:
-    """The explorer notebook: ``path``, else ``notebooks/DWS_Explorer.ipynb`` of the source tree
-    this package runs from, else of the current directory."""
-    if path is not None:
-        candidates = [Path(path)]
-    else:
-        candidates = [Path(__file__).resolve().parent.parent / NOTEBOOK, Path.cwd() / NOTEBOOK]
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise UsageError(f"explorer notebook not found (looked at {', '.join(map(str, candidates))}); "
-                     "pass --notebook PATH")
+    """The explorer notebook: ``path``, else the one shipped inside the package
+    (``dws_nb/ui/app/DWS_Explorer.ipynb``; the repository's ``notebooks/DWS_Explorer.ipynb`` is a
+    link to it), so ``dws-nb serve`` works from any directory after ``pip install``."""
+    candidate = Path(path) if path is not None else UI_DIR / "app" / "DWS_Explorer.ipynb"
+    if not candidate.is_file():
+        raise UsageError(f"explorer notebook not found at {candidate}; pass --notebook PATH")
+    return candidate
+
+
+def serve_command(nb: Path, args) -> tuple[list[str], dict[str, str]]:
+    """The Voila command line and environment of ``dws-nb serve``.
+
+    Pre-heated kernels (Voila's pool: the notebook already ran when a page arrives), the
+    kernels of closed pages culled after ``--cull-idle`` seconds, and the ``dws`` page
+    template shipped in the package (Voila's lab page without its icon-font CDN links, so a
+    page loads nothing from the internet).
+    """
+    if args.pool_size < 0:
+        raise UsageError(f"--pool-size must be >= 0, got {args.pool_size}")
+    if not (math.isfinite(args.cull_idle) and args.cull_idle > 0):
+        raise UsageError(f"--cull-idle must be a positive number of seconds, got {args.cull_idle}")
+    pools = json.dumps({"default": {"pool_size": args.pool_size}})
+    interval = max(1, min(SERVE_CULL_INTERVAL_S, int(args.cull_idle)))
+    cmd = [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={args.port}",
+           f"--Voila.ip={args.host}", "--template=dws",
+           f"--VoilaConfiguration.preheat_kernel={args.pool_size > 0}",
+           f"--VoilaKernelManager.kernel_pools_config={pools}",
+           f"--MappingKernelManager.cull_idle_timeout={args.cull_idle:g}",
+           f"--MappingKernelManager.cull_interval={interval}",
+           "--MappingKernelManager.cull_connected=False",
+           "--VoilaConfiguration.extension_denylist=@jupyter-notebook/lab-extension"]
+    env = dict(os.environ)
+    env["JUPYTER_PATH"] = os.pathsep.join(p for p in (str(UI_DIR / "jupyter"), env.get("JUPYTER_PATH", "")) if p)
+    return cmd, env
 
 
 def serve(args) -> int:
     nb = explorer_notebook(args.notebook)
-    cmd = [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={args.port}",
-           f"--Voila.ip={args.host}", "--VoilaConfiguration.preheat_kernel=True",
-           "--VoilaConfiguration.extension_denylist=@jupyter-notebook/lab-extension"]
+    cmd, env = serve_command(nb, args)
     print(f"DWS Explorer: http://{args.host}:{args.port}/  (Ctrl-C stops it)", flush=True)
-    return subprocess.call(cmd, cwd=nb.parent)
+    return subprocess.call(cmd, cwd=nb.parent, env=env)
 
 
 def _design_source(group) -> None:

@@ -1,9 +1,15 @@
-"""Start Voila on the explorer and drive it in headless Chromium (shared by tests and benchmarks)."""
+"""Start the explorer (``dws-nb serve``) and drive it in headless Chromium (shared by tests and benchmarks).
+
+Besides the page, console and server log, a :class:`Watch` listens to everything the
+page sends and receives: a kernel ``error`` reply on a websocket (a widget message the
+kernel rejected: the page shows nothing of it) and any request to a non-loopback address.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import socket
@@ -12,15 +18,21 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from urllib.parse import urlparse
 
 ROOT = Path(__file__).resolve().parent.parent
-NOTEBOOK = ROOT / "notebooks" / "DWS_Explorer.ipynb"
 CHROMIUM = os.environ.get("DWS_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_FLAGS = [
     "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
     "--ignore-gpu-blocklist", "--disable-quic", "--no-first-run", "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage",
 ]
+#: The screen sizes the app is checked at (Voila), and those of a JupyterLab window.
+VOILA_SIZES = ((1024, 768), (1280, 800), (1366, 768), (1440, 900), (1920, 1080))
+LAB_SIZES = ((1280, 800), (1920, 1080))
+#: A kernel's reply that a message failed (jupyter protocol), as it appears in a frame.
+KERNEL_ERROR = re.compile(rb'"msg_type"\s*:\s*"error"|"ename"\s*:')
+LOOPBACK = {"127.0.0.1", "localhost", "::1", "[::1]"}
 #: Wrap the WebGL context's draw calls so a test can tell when the canvas was redrawn.
 DRAW_PROBE = """
 (() => {
@@ -64,12 +76,14 @@ def wait_for_port(port: int, timeout: float = 60.0, proc: subprocess.Popen | Non
 def server_process(command, cwd: Path, log_path: Path, env: dict | None = None, timeout: float = 60.0):
     """Run ``command(port)`` on a free loopback port in its own process group; yield the port.
 
-    Waits for the port (not a sleep); stops the whole group (SIGTERM, then SIGKILL) after.
+    The process is ``server_process.last`` while it runs.  Waits for the port (not a
+    sleep); stops the whole group (SIGTERM, then SIGKILL) after.
     """
     port = free_port()
     with open(log_path, "w") as log:
         proc = subprocess.Popen(command(port), cwd=cwd, env=env, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)
+        server_process.last = proc
         try:
             wait_for_port(port, timeout=timeout, proc=proc)
             yield port
@@ -84,37 +98,81 @@ def server_process(command, cwd: Path, log_path: Path, env: dict | None = None, 
 
 
 @contextlib.contextmanager
-def voila_server(notebook: Path = NOTEBOOK, log_path: Path | None = None):
-    """Yield ``(url, log_path)`` of the app as users start it, ``dws-nb serve``, on the notebook."""
+def voila_server(log_path: Path | None = None, extra: tuple[str, ...] = ()):
+    """Yield ``(url, log_path)`` of the app as users start it: ``dws-nb serve`` with its
+    defaults, run from a directory outside the repository (the notebook is the package's)."""
     log_path = log_path or Path(tempfile.mkstemp(prefix="voila-", suffix=".log")[1])
-    command = lambda port: [sys.executable, "-m", "dws_nb.cli", "serve", f"--port={port}",  # noqa: E731
-                            f"--notebook={notebook}"]
-    with server_process(command, notebook.parent, log_path) as port:
-        yield f"http://127.0.0.1:{port}/", log_path
+    cwd = Path(tempfile.mkdtemp(prefix="dws-serve-"))
+    command = lambda port: [sys.executable, "-m", "dws_nb.cli", "serve", f"--port={port}", *extra]  # noqa: E731
+    try:
+        with server_process(command, cwd, log_path) as port:
+            yield f"http://127.0.0.1:{port}/", log_path
+    finally:
+        shutil.rmtree(cwd, ignore_errors=True)
+
+
+def wait_for_pool(log_path: Path, timeout: float = 60.0) -> None:
+    """Wait until Voila says its kernel pool is filled (the app pre-built in a kernel)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if "is filled with" in Path(log_path).read_text():
+            return
+        time.sleep(0.1)
+    raise TimeoutError(f"the kernel pool was not filled after {timeout} s")
+
+
+class Watch:
+    """What a page did besides drawing: console lines, kernel error frames, outside requests."""
+
+    def __init__(self, page):
+        self.console: list[str] = []
+        self.kernel_errors: list[str] = []
+        self.outside: list[str] = []
+        page.on("console", lambda m: self.console.append(f"{m.type}: {m.text}"))
+        page.on("pageerror", lambda e: self.console.append(f"pageerror: {e}"))
+        page.on("websocket", self._socket)
+        page.on("request", self._request)
+
+    def _socket(self, ws) -> None:
+        ws.on("framereceived", self._frame)
+
+    def _frame(self, payload) -> None:
+        data = payload.encode() if isinstance(payload, str) else bytes(payload)
+        if KERNEL_ERROR.search(data):
+            self.kernel_errors.append(data[:2000].decode("utf-8", "replace"))
+
+    def _request(self, request) -> None:
+        u = urlparse(request.url)
+        if u.scheme in ("http", "https", "ws", "wss") and u.hostname not in LOOPBACK:
+            self.outside.append(request.url)
 
 
 @contextlib.contextmanager
-def browser_page(width: int = 1700, height: int = 1300):
-    """Yield ``(page, console_messages)`` in a fresh headless Chromium profile."""
+def browser(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = ()):
+    """Yield a fresh headless Chromium context (one profile) with the draw probe installed."""
     from playwright.sync_api import sync_playwright
 
     profile = tempfile.mkdtemp(prefix="dws-chromium-")
     try:
         with sync_playwright() as p:
             ctx = p.chromium.launch_persistent_context(
-                profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_FLAGS,
+                profile, executable_path=CHROMIUM, headless=True, args=[*CHROMIUM_FLAGS, *flags],
                 viewport={"width": width, "height": height})
             ctx.add_init_script(DRAW_PROBE)
-            page = ctx.pages[0] if ctx.pages else ctx.new_page()
-            messages: list[str] = []
-            page.on("console", lambda m: messages.append(f"{m.type}: {m.text}"))
-            page.on("pageerror", lambda e: messages.append(f"pageerror: {e}"))
             try:
-                yield page, messages
+                yield ctx
             finally:
                 ctx.close()
     finally:
         shutil.rmtree(profile, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def browser_page(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = ()):
+    """Yield ``(page, watch)`` in a fresh headless Chromium profile."""
+    with browser(width, height, flags) as ctx:
+        page = ctx.pages[0] if ctx.pages else ctx.new_page()
+        yield page, Watch(page)
 
 
 def open_app(page, url: str, timeout_ms: float = 60_000) -> float:
@@ -126,37 +184,129 @@ def open_app(page, url: str, timeout_ms: float = 60_000) -> float:
     return time.monotonic() - t0
 
 
-def scene_colour_counts(page, selector: str = ".dws-scene canvas") -> dict[str, int]:
-    """Count canvas pixels near each link colour (screenshot of the 3D view, decoded in-page)."""
+def pixel_stats(page, selector: str, colours: dict[str, tuple[int, int, int]], tol: int = 40) -> dict:
+    """Per colour: pixel count and the rows (fraction of the height, 0 = top) it occupies."""
     png = page.locator(selector).first.screenshot()
     return page.evaluate(
-        """async (b64) => {
+        """async ([b64, want, tol]) => {
           const img = new Image(); img.src = 'data:image/png;base64,' + b64; await img.decode();
           const c = document.createElement('canvas'); c.width = img.width; c.height = img.height;
           const g = c.getContext('2d'); g.drawImage(img, 0, 0);
           const d = g.getImageData(0, 0, c.width, c.height).data;
-          const want = {red: [255, 0, 0], purple: [128, 0, 128], green: [0, 179, 0], black: [0, 0, 0],
-                        orange: [255, 140, 0]};
-          const n = {red: 0, purple: 0, green: 0, black: 0, orange: 0};
+          const out = {};
+          for (const k of Object.keys(want)) out[k] = {count: 0, rows: new Set()};
           for (let i = 0; i < d.length; i += 4) {
             for (const [k, v] of Object.entries(want)) {
-              if (Math.abs(d[i] - v[0]) < 40 && Math.abs(d[i + 1] - v[1]) < 40 && Math.abs(d[i + 2] - v[2]) < 40) n[k]++;
+              if (Math.abs(d[i] - v[0]) < tol && Math.abs(d[i + 1] - v[1]) < tol && Math.abs(d[i + 2] - v[2]) < tol) {
+                out[k].count++; out[k].rows.add(Math.floor(i / 4 / c.width));
+              }
             }
           }
-          return n;
-        }""", __import__("base64").b64encode(png).decode())
+          const res = {};
+          for (const [k, v] of Object.entries(out)) {
+            const rows = [...v.rows].sort((a, b) => a - b);
+            res[k] = {count: v.count, rows: rows.length / c.height,
+                      top: rows.length ? rows[0] / c.height : null, bottom: rows.length ? rows[rows.length - 1] / c.height : null};
+          }
+          return res;
+        }""", [__import__("base64").b64encode(png).decode(), colours, tol])
+
+
+LINK_COLOURS = {"red": (255, 0, 0), "purple": (128, 0, 128), "green": (0, 179, 0), "black": (0, 0, 0),
+                "orange": (255, 140, 0)}
+FLOOR_RGB = (143, 168, 216)
+
+
+def scene_colour_counts(page, selector: str = ".dws-scene canvas") -> dict[str, int]:
+    """Count canvas pixels near each link colour (screenshot of the 3D view, decoded in-page)."""
+    return {k: v["count"] for k, v in pixel_stats(page, selector, LINK_COLOURS).items()}
+
+
+def open_sections(page, scope: str = "") -> None:
+    """Open every closed slider section (as a user clicks their headers) and wait for them."""
+    headers = page.locator(f"{scope} button.dws-section-header".strip())
+    for k in range(headers.count()):
+        h = headers.nth(k)
+        if "mod-active" not in (h.get_attribute("class") or ""):
+            h.click()
+    page.wait_for_function(
+        "(s) => [...document.querySelectorAll(s + ' .dws-section')].every("
+        "sec => sec.querySelector('.dws-slider') && sec.querySelector('.dws-slider').offsetParent !== null)",
+        arg=scope or "body", timeout=20_000)
 
 
 def set_slider(page, name: str, value: float, scope: str = "") -> None:
-    """Type a value into the slider's readout box, as a user can, and commit it with Enter."""
+    """Type a value into the slider's value box, as a user can, and commit it with Enter."""
     box = page.locator(f"{scope} .dws-slider-{name} .widget-readout".strip()).first
-    if not box.is_visible():  # open the slider's accordion section first, as a user would
-        from dws_nb.paper import PARAMETER_BY_NAME
-        title = PARAMETER_BY_NAME[name].group.capitalize()
-        page.locator(".jupyter-widget-Collapse-header, .lm-AccordionPanel-title, .p-Accordion-title",
-                     has_text=title).first.click()
-        box.wait_for(state="visible")
+    if not box.is_visible():  # open the slider's section first, as a user would
+        open_sections(page, scope)
     box.click()
     page.keyboard.press("Control+A")
     page.keyboard.type(f"{value}")
     page.keyboard.press("Enter")
+
+
+#: Geometry of the layout from inside the page: per slider, its value box as drawn
+#: (clipped by every ancestor that clips, and by the viewport once scrolled into view)
+#: and its track width; the boxes of the controls, scene, readout and curves.
+LAYOUT_PROBE = """
+(scope) => {
+  const root = document.querySelector(scope);
+  const clip = (el) => {
+    let r = el.getBoundingClientRect();
+    let box = {l: r.left, t: r.top, r: r.right, b: r.bottom};
+    for (let a = el.parentElement; a; a = a.parentElement) {
+      const cs = getComputedStyle(a);
+      if (cs.overflowX !== 'visible' || cs.overflowY !== 'visible') {
+        const q = a.getBoundingClientRect();
+        box = {l: Math.max(box.l, q.left), t: Math.max(box.t, q.top), r: Math.min(box.r, q.right), b: Math.min(box.b, q.bottom)};
+      }
+    }
+    box = {l: Math.max(box.l, 0), t: Math.max(box.t, 0), r: Math.min(box.r, innerWidth), b: Math.min(box.b, innerHeight)};
+    const vis = Math.max(0, box.r - box.l) * Math.max(0, box.b - box.t);
+    return {area: r.width * r.height, visible: vis, w: r.width, h: r.height};
+  };
+  const sliders = [];
+  for (const s of root.querySelectorAll('.dws-slider')) {
+    const name = [...s.classList].find(c => c.startsWith('dws-slider-')).slice(11);
+    const value = s.querySelector('.widget-readout');
+    value.scrollIntoView({block: 'center', inline: 'nearest'});
+    const v = clip(value);
+    const track = s.querySelector('.slider-container').getBoundingClientRect().width;
+    sliders.push({name, value_area: v.area, value_visible: v.visible, value_w: v.w, track, text: value.innerText});
+  }
+  const boxes = [];
+  for (const sel of ['.dws-controls', '.dws-scene', '.dws-readout', '.dws-curves']) {
+    for (const el of root.querySelectorAll(sel)) {
+      const r = el.getBoundingClientRect();
+      if (r.width * r.height > 0) boxes.push({sel, l: r.left + scrollX, t: r.top + scrollY, r: r.right + scrollX, b: r.bottom + scrollY});
+    }
+  }
+  return {sliders, boxes};
+}
+"""
+
+
+def layout_problems(page, scope: str) -> list[str]:
+    """Everything wrong with the layout in ``scope`` now, as sentences (empty: all good).
+
+    Boxes are compared in page coordinates after the scroll of the probe, within one
+    scrolling container (Voila's body, Lab's notebook panel), so scrolling does not matter.
+    """
+    from dws_nb.ui.controls import MIN_TRACK_PX  # noqa: PLC0415
+
+    geo = page.evaluate(LAYOUT_PROBE, scope)
+    bad = []
+    if not geo["sliders"]:
+        bad.append(f"no slider found in {scope}")
+    for s in geo["sliders"]:
+        if s["value_area"] < 100 or s["value_visible"] < s["value_area"] - 1.0:
+            bad.append(f"slider {s['name']}: value box {s['value_visible']:.0f} of {s['value_area']:.0f} px^2 visible")
+        if s["track"] < MIN_TRACK_PX - 10:
+            bad.append(f"slider {s['name']}: track {s['track']:.0f} px < 200")
+    boxes = geo["boxes"]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            if min(a["r"], b["r"]) - max(a["l"], b["l"]) > 1 and min(a["b"], b["b"]) - max(a["t"], b["t"]) > 1:
+                bad.append(f"{a['sel']} {a} overlaps {b['sel']} {b}")
+    return bad

@@ -1,4 +1,11 @@
-"""The app for real: Voila serving the notebook, headless Chromium driving it (and JupyterLab)."""
+"""The app for real: ``dws-nb serve`` (Voila) and JupyterLab, driven by headless Chromium.
+
+One server and one page serve most tests (module fixtures, in file order); the page is
+watched over the whole session for kernel ``error`` replies on its websockets and for any
+request to a non-loopback address (:class:`app_harness.Watch`), and the last test of the
+session checks both lists are empty.  ``test_the_watch_catches_...`` shows the watch fails
+on the very bug it is for (a pythreejs ``rotation``) and on Voila's stock page (CDN font).
+"""
 
 import contextlib
 import re
@@ -8,119 +15,401 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from app_harness import ROOT, browser_page, open_app, scene_colour_counts, server_process, set_slider, voila_server
+import dws_nb
+from dws_nb.corner import design as D
+from app_harness import (FLOOR_RGB, LAB_SIZES, ROOT, VOILA_SIZES, Watch, browser, browser_page, layout_problems,
+                         open_app, open_sections, pixel_stats, scene_colour_counts, server_process, set_slider,
+                         voila_server, wait_for_pool)
 
 pytestmark = pytest.mark.browser
 ARTIFACTS = ROOT / "artifacts"
-#: Console lines that are expected and say nothing about our widgets: the icon font from
-#: a CDN (offline here), lab-extension version notices, and bqplot's d3 laying out an
-#: axis group before the figure has a height ("translate(580,undefined)", once at load;
-#: the chart then draws normally, as the screenshots show).
-HARMLESS = re.compile(r"ERR_NAME_NOT_RESOLVED|ERR_INTERNET_DISCONNECTED|Unsatisfied version|No satisfying version|"
-                      r"Available versions|favicon|websocket_ping|DevTools|GPU stall|"
-                      r"attribute transform: Trailing garbage, \".*undefined\)\"")
+PAPER_SCOPE, HP_SCOPE = ".dws-mode-paper", ".dws-mode-hardpoint"
+#: Console lines that are expected and say nothing about our widgets: lab-extension version
+#: notices, and bqplot's d3 laying out an axis group before the figure has a height
+#: ("translate(580,undefined)", at load; the chart then draws normally, as the screenshots show).
+HARMLESS = re.compile(r"Unsatisfied version|No satisfying version|Available versions|favicon|websocket_ping|"
+                      r"DevTools|GPU stall|attribute transform: Trailing garbage, \".*undefined\)\"")
 WIDGET_ERRORS = re.compile(r"Error displaying widget|Failed to load model class|Error setting state|"
                            r"Could not create a model|Traceback", re.I)
+BAD_UPLOAD = b'{"name": "x", "units": "inch"}'
 
 
 @pytest.fixture(scope="module")
 def server():
     ARTIFACTS.mkdir(exist_ok=True)
     with voila_server(log_path=ARTIFACTS / "voila.log") as (url, log):
+        wait_for_pool(log)
         yield url, log
 
 
-def _readout(page):
-    return page.locator(".dws-readout").inner_text()
+@pytest.fixture(scope="module")
+def context():
+    with browser(1440, 900) as ctx:
+        yield ctx
 
 
-def test_app_draws_the_linkage_and_follows_the_sliders(server):
-    url, log = server
-    with browser_page() as (page, console):
-        load_s = open_app(page, url)
-        page.wait_for_timeout(500)
-        page.screenshot(path=str(ARTIFACTS / "app_baseline.png"), full_page=True)
-        colours = scene_colour_counts(page)
-        for c in ("red", "purple", "green", "black"):
-            assert colours[c] > 150, colours  # the paper's colour code is on the canvas
-        assert "solutions in the domain: 1" in _readout(page)
-        assert "0.015781" in _readout(page)
-
-        before = _readout(page)
-        draws = page.evaluate("window.__dwsDraws")
-        set_slider(page, "beta", -0.2)
-        page.wait_for_function("(t) => document.querySelector('.dws-readout').innerText !== t", arg=before)
-        assert "0.202716" in _readout(page)  # beta_cuc at beta = -0.2 (the solver's value)
-        page.wait_for_function("(n) => window.__dwsDraws > n", arg=draws)
-        moved = page.locator(".dws-scene canvas").first.screenshot()
-        page.screenshot(path=str(ARTIFACTS / "app_beta_-0.2.png"), full_page=True)
-
-        set_slider(page, "xRodout", 0.2)
-        page.wait_for_function("document.querySelector('.dws-status').innerText.includes('INFEASIBLE')")
-        status = page.locator(".dws-status").inner_text()
-        assert "tie-rod loop" in status and "misses by" in status
-        page.wait_for_timeout(300)
-        page.screenshot(path=str(ARTIFACTS / "app_infeasible.png"), full_page=True)
-        assert scene_colour_counts(page)["orange"] > 50  # the open joint is drawn
-        broken = page.locator(".dws-scene canvas").first.screenshot()
-
-        set_slider(page, "xRodout", 1.8)  # the page still answers the next change
-        page.wait_for_function("document.querySelector('.dws-status').innerText.includes('OK')")
-        page.wait_for_timeout(300)
-        again = page.locator(".dws-scene canvas").first.screenshot()
-        assert again != broken and again == moved  # the same parameters, the same picture
-
-        body = page.locator("body").inner_text()
-        assert not WIDGET_ERRORS.search(body)
-        bad = [m for m in console if m.startswith(("error", "pageerror")) and not HARMLESS.search(m)]
-        assert bad == [] and not [m for m in console if WIDGET_ERRORS.search(m)]
-    server_log = Path(log).read_text()
-    assert not WIDGET_ERRORS.search(server_log), server_log[-2000:]
-    assert load_s < 60
+@pytest.fixture(scope="module")
+def app(server, context):
+    """One page of the app for the module's tests: ``(page, watch)``."""
+    page = context.new_page()
+    watch = Watch(page)
+    open_app(page, server[0])
+    page.wait_for_timeout(500)
+    yield page, watch
+    page.close()
 
 
-def test_hardpoint_mode_in_the_browser(server):
-    url, _ = server
-    with browser_page() as (page, console):
-        open_app(page, url)
-        page.get_by_text("Hardpoints (mm)").click()
-        page.wait_for_selector(".dws-mode-hardpoint .dws-scene canvas", timeout=60_000)
-        page.wait_for_timeout(1000)
-        readout = page.locator(".dws-mode-hardpoint .dws-readout")
-        assert "camber_deg" in readout.inner_text() and "roll_center_z_mm" in readout.inner_text()
-        colours = scene_colour_counts(page, ".dws-mode-hardpoint .dws-scene canvas")
-        for c in ("red", "purple", "green", "black"):
-            assert colours[c] > 100, colours
-        before = readout.inner_text()
-        set_slider(page, "travel_mm", 25, scope=".dws-mode-hardpoint")
-        page.wait_for_function(
-            "(t) => document.querySelector('.dws-mode-hardpoint .dws-readout').innerText !== t", arg=before)
-        assert "travel 25 mm" in page.locator(".dws-mode-hardpoint .dws-status").inner_text()
-        page.screenshot(path=str(ARTIFACTS / "app_hardpoints.png"), full_page=True)
-        assert not WIDGET_ERRORS.search(page.locator("body").inner_text())
-        bad = [m for m in console if m.startswith(("error", "pageerror")) and not HARMLESS.search(m)]
-        assert bad == []
+def _text(page, selector):
+    return page.locator(selector).first.inner_text()
+
+
+def _wait_text(page, selector, needle, timeout=20_000):
+    page.wait_for_function("([s, t]) => document.querySelector(s) && document.querySelector(s).innerText.includes(t)",
+                           arg=[selector, needle], timeout=timeout)
+
+
+def _tab(page, title):
+    page.locator(".lm-TabBar-tabLabel", has_text=title).first.click()
+
+
+def _settle(page, selector, quiet_ms=400, timeout_s=20):
+    """Wait until ``selector``'s text stops changing for ``quiet_ms``; return it."""
+    deadline = time.monotonic() + timeout_s
+    last, since = None, time.monotonic()
+    while time.monotonic() < deadline:
+        now = _text(page, selector)
+        if now != last:
+            last, since = now, time.monotonic()
+        elif time.monotonic() - since > quiet_ms / 1e3:
+            return now
+        page.wait_for_timeout(50)
+    raise TimeoutError(f"{selector} kept changing for {timeout_s} s")
+
+
+def _reset_paper(page):
+    _tab(page, "Paper model")
+    before = _text(page, f"{PAPER_SCOPE} .dws-readout")
+    page.locator(f"{PAPER_SCOPE} .dws-reset").click()
+    with contextlib.suppress(Exception):
+        page.wait_for_function("(t) => document.querySelector('.dws-mode-paper .dws-readout').innerText !== t",
+                               arg=before, timeout=3000)
+    _settle(page, f"{PAPER_SCOPE} .dws-readout")
+
+
+def _slider_values(page, scope=PAPER_SCOPE) -> dict[str, float]:
+    return page.evaluate("""(scope) => Object.fromEntries([...document.querySelectorAll(scope + ' .dws-slider')].map(
+        s => [[...s.classList].find(c => c.startsWith('dws-slider-')).slice(11),
+              parseFloat(s.querySelector('.widget-readout').innerText.replace('\u2212', '-'))]))""", scope)
+
+
+def _readout_state(page) -> tuple[int, dict[str, float]]:
+    """(solutions in the domain, unknowns in rad) as the paper readout shows them."""
+    text = _text(page, f"{PAPER_SCOPE} .dws-readout")
+    n = int(re.search(r"solutions in the domain: (\d+)", text).group(1))
+    unknowns = {}
+    for name in dws_nb.paper.UNKNOWNS:
+        m = re.search(rf"{name}\s+(-?[\d.]+|—)", text)
+        unknowns[name] = float(m.group(1)) if m.group(1) != "—" else float("nan")
+    return n, unknowns
+
+
+def _assert_matches_a_fresh_solve(page):
+    """The readout equals a fresh solve of the parameters the sliders show."""
+    values = _slider_values(page)
+    fresh = dws_nb.solve_paper(values)
+    n, shown = _readout_state(page)
+    assert n == fresh.n_solutions, (values, n, fresh.n_solutions)
+    if n:
+        assert any(all(abs(shown[k] - a.unknowns[k]) < 2e-6 for k in shown) for a in fresh.solutions), (values, shown)
+
+
+# ---- drawing and following -----------------------------------------------------------------
+
+def test_app_draws_the_linkage_and_follows_the_sliders(app):
+    page, _ = app
+    page.set_viewport_size({"width": 1440, "height": 900})
+    colours = scene_colour_counts(page, f"{PAPER_SCOPE} .dws-scene canvas")
+    for c in ("red", "purple", "green", "black"):
+        assert colours[c] > 150, colours  # the paper's colour code is on the canvas
+    readout = f"{PAPER_SCOPE} .dws-readout"
+    assert "solutions in the domain: 1" in _text(page, readout) and "0.015781" in _text(page, readout)
+    # a fresh page says what the neutral rule picked, not "closest to the previous solution"
+    assert "neutral" in _text(page, f"{PAPER_SCOPE} .dws-status") and "previous" not in _text(page, f"{PAPER_SCOPE} .dws-status")
+    draws = page.evaluate("window.__dwsDraws")
+    set_slider(page, "beta", -0.2, PAPER_SCOPE)
+    _wait_text(page, readout, "0.202716")  # beta_cuc at beta = -0.2 (the solver's value)
+    page.wait_for_function("(n) => window.__dwsDraws > n", arg=draws)
+    page.wait_for_timeout(300)
+    moved = page.locator(f"{PAPER_SCOPE} .dws-scene canvas").first.screenshot()
+
+    set_slider(page, "xRodout", 0.2, PAPER_SCOPE)
+    _wait_text(page, f"{PAPER_SCOPE} .dws-status", "INFEASIBLE")
+    status = _text(page, f"{PAPER_SCOPE} .dws-status")
+    assert "tie-rod loop" in status and "misses by" in status
+    page.wait_for_timeout(300)
+    assert scene_colour_counts(page, f"{PAPER_SCOPE} .dws-scene canvas")["orange"] > 50  # the open joint is drawn
+    set_slider(page, "xRodout", 1.8, PAPER_SCOPE)  # the page still answers the next change
+    _wait_text(page, f"{PAPER_SCOPE} .dws-status", "OK")
+    page.wait_for_timeout(300)
+    assert page.locator(f"{PAPER_SCOPE} .dws-scene canvas").first.screenshot() == moved  # same parameters, same picture
+    _reset_paper(page)
+
+
+def test_the_floor_is_a_floor(app):
+    """Front view: the floor is a band below the linkage, not a wall of lines facing the
+    camera; top view: it fills the picture."""
+    page, _ = app
+    _tab(page, "Paper model")
+    views = page.locator(f"{PAPER_SCOPE} .dws-views button")
+    canvas = f"{PAPER_SCOPE} .dws-scene canvas"
+    views.filter(has_text="front").click()
+    page.wait_for_timeout(500)
+    front = pixel_stats(page, canvas, {"floor": FLOOR_RGB}, tol=22)["floor"]
+    page.screenshot(path=str(ARTIFACTS / "floor_front.png"))
+    views.filter(has_text="top").click()
+    page.wait_for_timeout(500)
+    top = pixel_stats(page, canvas, {"floor": FLOOR_RGB}, tol=22)["floor"]
+    views.filter(has_text="3D").click()
+    assert front["count"] > 200 and top["count"] > 1000, (front, top)
+    assert front["top"] > 0.5 and front["rows"] < 0.45, front  # a band in the lower part: a floor seen from its side
+    assert top["rows"] > 0.8, top  # seen from above it fills the view
+
+
+# ---- layout at every size ------------------------------------------------------------------
+
+def _check_sizes(page, scope, label, sizes=VOILA_SIZES, where="voila"):
+    problems = {}
+    for w, h in sizes:
+        page.set_viewport_size({"width": w, "height": h})
+        page.wait_for_timeout(250)
+        bad = layout_problems(page, scope)
+        if bad:
+            problems[(w, h)] = bad[:4]
+        page.evaluate("() => { window.scrollTo(0, 0); for (const e of document.querySelectorAll('*')) "
+                      "if (e.scrollTop) e.scrollTop = 0; }")
+        page.screenshot(path=str(ARTIFACTS / f"{where}_{w}x{h}_{label}.png"))
+    return problems
+
+
+def _reject_an_upload(page, scope=HP_SCOPE):
+    page.locator(f"{scope} .dws-upload input[type=file]").set_input_files(
+        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": BAD_UPLOAD}])
+    _wait_text(page, f"{scope} .dws-status", "was not loaded")
+    page.locator(f"{scope} .dws-status summary").click()  # the full list, on demand
+
+
+def test_layout_fits_every_screen_in_voila(app):
+    """Every slider's value box visible and its track >= 200 px; controls, scene, readout and
+    curves never overlap; with a long infeasible message and with a rejected upload."""
+    page, _ = app
+    _tab(page, "Paper model")
+    open_sections(page, PAPER_SCOPE)
+    problems = {"paper": _check_sizes(page, PAPER_SCOPE, "paper")}
+    set_slider(page, "xRodout", 0.2, PAPER_SCOPE)
+    _wait_text(page, f"{PAPER_SCOPE} .dws-status", "INFEASIBLE")
+    problems["paper infeasible"] = _check_sizes(page, PAPER_SCOPE, "paper_infeasible")
+    _reset_paper(page)
+    _tab(page, "Hardpoints (mm)")
+    page.wait_for_selector(f"{HP_SCOPE} .dws-scene canvas", timeout=60_000)
+    page.wait_for_timeout(800)
+    problems["hardpoints"] = _check_sizes(page, HP_SCOPE, "hardpoints")
+    _reject_an_upload(page)
+    problems["hardpoints rejected upload"] = _check_sizes(page, HP_SCOPE, "hardpoints_rejected")
+    assert "units: must be 'mm'" in _text(page, f"{HP_SCOPE} .dws-status")  # the full list, shown on demand
+    page.set_viewport_size({"width": 1440, "height": 900})
+    assert not any(problems.values()), problems
+
+
+# ---- animation, drag, soak ------------------------------------------------------------------
+
+def test_play_runs_beta_through_its_range_and_stops(app):
+    page, _ = app
+    _tab(page, "Paper model")
+    play = f"{PAPER_SCOPE} .dws-play-beta"
+    page.locator(f"{play} select").select_option("4x")
+    buttons = page.locator(f"{play} .widget-play button")
+    buttons.nth(1).click()  # stop: back to the start of the range
+    _wait_text(page, f"{PAPER_SCOPE} .dws-slider-beta .widget-readout", "3.140")  # −3.140
+    buttons.nth(0).click()  # play
+    seen = []
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        v = _slider_values(page)["beta"]
+        if not seen or v != seen[-1]:
+            seen.append(v)
+        if v >= 3.14:
+            break
+        page.wait_for_timeout(40)
+    page.wait_for_timeout(800)
+    assert _slider_values(page)["beta"] == pytest.approx(3.14), seen  # stopped at the end (no loop)
+    assert len(seen) > 10 and seen[0] < -3.0 and all(b > a for a, b in zip(seen, seen[1:])), seen
+    _assert_matches_a_fresh_solve(page)
+    _reset_paper(page)
+
+
+def test_a_drag_ends_at_a_fresh_solve(app):
+    page, _ = app
+    _tab(page, "Paper model")
+    handle = page.locator(f"{PAPER_SCOPE} .dws-slider-beta .noUi-handle").first
+    handle.scroll_into_view_if_needed()
+    box = handle.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(60):
+        page.mouse.move(x + 2 * np.sin(k / 6) * 20 - k, y)
+    page.mouse.up()
+    _settle(page, f"{PAPER_SCOPE} .dws-readout")
+    assert _slider_values(page)["beta"] != pytest.approx(-0.4)
+    _assert_matches_a_fresh_solve(page)
+    _reset_paper(page)
+
+
+def test_a_random_soak_ends_responsive_and_consistent(app):
+    page, _ = app
+    _tab(page, "Paper model")
+    open_sections(page, PAPER_SCOPE)
+    handles = page.locator(f"{PAPER_SCOPE} .dws-slider .noUi-handle")
+    rng = np.random.default_rng(8)
+    keys = ("ArrowLeft", "ArrowRight", "PageUp", "PageDown")
+    for _ in range(200):
+        handles.nth(int(rng.integers(handles.count()))).focus()
+        page.keyboard.press(keys[int(rng.integers(4))])
+    _settle(page, f"{PAPER_SCOPE} .dws-readout", quiet_ms=800, timeout_s=60)
+    _assert_matches_a_fresh_solve(page)
+    before = _text(page, f"{PAPER_SCOPE} .dws-readout")
+    t0 = time.monotonic()
+    _reset_paper(page)
+    assert _text(page, f"{PAPER_SCOPE} .dws-readout") != before or "0.015781" in before
+    assert time.monotonic() - t0 < 10
+    _assert_matches_a_fresh_solve(page)
+
+
+# ---- hardpoint tab ---------------------------------------------------------------------------
+
+def test_hardpoint_mode_in_the_browser(app):
+    page, _ = app
+    page.set_viewport_size({"width": 1440, "height": 900})
+    _tab(page, "Hardpoints (mm)")
+    page.wait_for_selector(f"{HP_SCOPE} .dws-scene canvas", timeout=60_000)
+    readout, status, canvas = f"{HP_SCOPE} .dws-readout", f"{HP_SCOPE} .dws-status", f"{HP_SCOPE} .dws-scene canvas"
+    assert "camber_deg" in _text(page, readout) and "roll_center_z_mm" in _text(page, readout)
+    colours = scene_colour_counts(page, canvas)
+    for c in ("red", "purple", "green", "black"):
+        assert colours[c] > 100, colours
+    set_slider(page, "travel_mm", 25, HP_SCOPE)
+    _wait_text(page, status, "travel 25 mm")
+    # another preset: the camera is fitted again, the upper arm (red) stays in the picture
+    page.locator(f"{HP_SCOPE} .dws-preset select").select_option("car_sla_front")
+    _wait_text(page, status, "Loaded preset car_sla_front")
+    page.wait_for_timeout(600)
+    assert scene_colour_counts(page, canvas)["red"] > 100
+    for toggle in ("dws-show-axis", "dws-show-ic", "dws-show-rc", "dws-pin"):
+        page.locator(f"{HP_SCOPE} .{toggle}").first.click()
+    set_slider(page, "travel_mm", -20, HP_SCOPE)
+    _wait_text(page, status, "travel -20 mm")
+    page.wait_for_timeout(600)
+    page.screenshot(path=str(ARTIFACTS / "hardpoints_overlays_pinned.png"))
+    # a good upload: the selector shows its name
+    data = D.design_json(dws_nb.load_preset("fs_front")).replace('"name": "', '"name": "my car ', 1)
+    page.locator(f"{HP_SCOPE} .dws-upload input[type=file]").set_input_files(
+        files=[{"name": "car.json", "mimeType": "application/json", "buffer": data.encode()}])
+    _wait_text(page, status, "Loaded car.json")
+    selected = page.locator(f"{HP_SCOPE} .dws-preset select").evaluate("s => s.options[s.selectedIndex].text")
+    assert selected.startswith("my car") and selected.endswith("(uploaded)")
+    # play the travel to its end
+    play = f"{HP_SCOPE} .dws-play-travel_mm"
+    page.locator(f"{play} select").select_option("4x")
+    page.locator(f"{play} .widget-play button").nth(0).click()
+    _wait_text(page, f"{HP_SCOPE} .dws-slider-travel_mm .widget-readout", "80.0", timeout=60_000)
+    _wait_text(page, status, "travel 80 mm")
+    for toggle in ("dws-show-axis", "dws-show-ic", "dws-show-rc", "dws-pin"):
+        page.locator(f"{HP_SCOPE} .{toggle}").first.click()
+
+
+def test_no_kernel_error_no_console_error_and_nothing_from_the_internet(app, server):
+    """Over the whole session of the module's page (run last among the Voila tests)."""
+    page, watch = app
+    assert watch.kernel_errors == [], watch.kernel_errors[:3]
+    assert watch.outside == [], watch.outside[:5]
+    assert not WIDGET_ERRORS.search(page.locator("body").inner_text())
+    bad = [m for m in watch.console if m.startswith(("error", "pageerror")) and not HARMLESS.search(m)]
+    assert bad == [], bad[:5]
+    log = Path(server[1]).read_text()
+    assert not WIDGET_ERRORS.search(log), log[-2000:]
+
+
+# ---- the checks can fail ------------------------------------------------------------------------
+
+GRID_WITH_ROTATION = """{"cells": [{"cell_type": "code", "execution_count": null, "id": "c1", "metadata": {},
+ "outputs": [], "source": ["import pythreejs as t\\n", "g = t.GridHelper(4, 8)\\n",
+ "g.rotation = (1.5707963, 0.0, 0.0, 'XYZ')\\n",
+ "t.Renderer(camera=t.PerspectiveCamera(position=(0, -5, 0)), scene=t.Scene(children=[g]), width=300, height=200)"]}],
+ "metadata": {"kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"}},
+ "nbformat": 4, "nbformat_minor": 5}"""
+
+
+def test_the_watch_catches_a_kernel_error_and_an_outside_request(tmp_path):
+    """The old scene's bug (a GridHelper with an Euler rotation: pythreejs issue 413) makes the
+    kernel answer the page with a TraitError, and Voila's stock page asks a CDN for its
+    icon font: the watch sees both, so its empty lists above mean something."""
+    nb = tmp_path / "grid.ipynb"
+    nb.write_text(GRID_WITH_ROTATION)
+    command = lambda port: [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={port}",  # noqa: E731
+                            "--Voila.ip=127.0.0.1"]
+    with server_process(command, tmp_path, tmp_path / "voila.log") as port, browser_page(800, 600) as (page, watch):
+        page.goto(f"http://127.0.0.1:{port}/", wait_until="domcontentloaded", timeout=60_000)
+        page.wait_for_selector("canvas", timeout=60_000)
+        deadline = time.monotonic() + 20
+        while not watch.kernel_errors and time.monotonic() < deadline:
+            page.wait_for_timeout(200)
+    assert any("TraitError" in e for e in watch.kernel_errors), watch.kernel_errors[:2]
+    assert any("cdn.jsdelivr.net" in u for u in watch.outside), watch.outside
 
 
 def test_a_blank_canvas_fails_the_pixel_check(server):
     """The colour check can fail: with WebGL off nothing of the linkage is drawn."""
-    import app_harness
-    url, _ = server
-    flags = app_harness.CHROMIUM_FLAGS
-    app_harness.CHROMIUM_FLAGS = [*flags, "--disable-webgl", "--disable-3d-apis"]
-    try:
-        with browser_page() as (page, _):
-            page.goto(url, wait_until="domcontentloaded")
-            page.wait_for_selector(".dws-status", timeout=60_000)
-            page.wait_for_timeout(1500)
-            canvas = page.locator(".dws-scene canvas")
-            colours = scene_colour_counts(page) if canvas.count() else {"red": 0, "purple": 0}
-            assert colours["red"] < 150 or colours["purple"] < 150
-    finally:
-        app_harness.CHROMIUM_FLAGS = flags
+    with browser_page(1280, 800, flags=("--disable-webgl", "--disable-3d-apis")) as (page, _):
+        page.goto(server[0], wait_until="domcontentloaded")
+        page.wait_for_selector(".dws-status", timeout=60_000)
+        page.wait_for_timeout(1500)
+        canvas = page.locator(".dws-scene canvas")
+        colours = scene_colour_counts(page) if canvas.count() else {"red": 0, "purple": 0}
+        assert colours["red"] < 150 or colours["purple"] < 150
 
+
+# ---- serving: kernels of closed pages are culled ------------------------------------------------
+
+def _kernels(pid: int) -> int:
+    import psutil  # noqa: PLC0415
+
+    return sum("ipykernel_launcher" in " ".join(c.cmdline()) for c in psutil.Process(pid).children(recursive=True))
+
+
+def test_kernels_of_closed_pages_are_culled(tmp_path):
+    with voila_server(log_path=tmp_path / "voila.log", extra=("--cull-idle=3",)) as (url, log):
+        import app_harness  # noqa: PLC0415
+
+        pid = app_harness.server_process.last.pid
+        wait_for_pool(log)
+        with browser(1024, 768) as ctx:
+            for _ in range(3):
+                page = ctx.new_page()
+                open_app(page, url)
+                page.close()
+        opened = _kernels(pid)
+        deadline = time.monotonic() + 40
+        while _kernels(pid) > 1 and time.monotonic() < deadline:
+            time.sleep(0.5)
+        left = _kernels(pid)
+    assert opened >= 3, opened  # three pages had their kernels (plus the pool's)
+    assert left <= 1, (left, Path(log).read_text()[-1500:])  # only the pre-heated one is left
+
+
+# ---- JupyterLab -----------------------------------------------------------------------------------
 
 @contextlib.contextmanager
 def _jupyterlab():
@@ -139,9 +428,10 @@ def _jupyterlab():
         shutil.rmtree(work, ignore_errors=True)
 
 
-def test_notebook_runs_in_jupyterlab_without_widget_errors():
+def test_the_app_fits_a_jupyterlab_cell_without_errors():
     ARTIFACTS.mkdir(exist_ok=True)
-    with _jupyterlab() as url, browser_page() as (page, console):
+    scope = ".jp-OutputArea"
+    with _jupyterlab() as url, browser_page(*LAB_SIZES[0]) as (page, watch):
         page.goto(url, wait_until="domcontentloaded", timeout=90_000)
         page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=90_000)
         deadline = time.monotonic() + 90
@@ -152,8 +442,21 @@ def test_notebook_runs_in_jupyterlab_without_widget_errors():
                 page.wait_for_selector(".dws-scene canvas", timeout=20_000)
         page.wait_for_function("window.__dwsDraws > 0", timeout=60_000)
         page.wait_for_timeout(1000)
-        page.screenshot(path=str(ARTIFACTS / "jupyterlab.png"))
-        assert not WIDGET_ERRORS.search(page.locator("body").inner_text())
-        assert not [m for m in console if WIDGET_ERRORS.search(m)]
         colours = scene_colour_counts(page)
         assert colours["red"] > 100 and colours["purple"] > 100, colours
+        paper, hp = f"{scope} {PAPER_SCOPE}", f"{scope} {HP_SCOPE}"
+        open_sections(page, paper)
+        problems = {"paper": _check_sizes(page, paper, "paper", LAB_SIZES, "lab")}
+        set_slider(page, "xRodout", 0.2, paper)
+        _wait_text(page, f"{paper} .dws-status", "INFEASIBLE")
+        problems["paper infeasible"] = _check_sizes(page, paper, "paper_infeasible", LAB_SIZES, "lab")
+        _tab(page, "Hardpoints (mm)")
+        page.wait_for_selector(f"{hp} .dws-scene canvas", timeout=60_000)
+        page.wait_for_timeout(800)
+        problems["hardpoints"] = _check_sizes(page, hp, "hardpoints", LAB_SIZES, "lab")
+        _reject_an_upload(page, hp)
+        problems["hardpoints rejected upload"] = _check_sizes(page, hp, "hardpoints_rejected", LAB_SIZES, "lab")
+        assert not any(problems.values()), problems
+        assert not WIDGET_ERRORS.search(page.locator("body").inner_text())
+        assert not [m for m in watch.console if WIDGET_ERRORS.search(m)]
+        assert watch.kernel_errors == [], watch.kernel_errors[:3]

@@ -1,5 +1,6 @@
 """The app: the only package that imports ipywidgets, pythreejs or bqplot."""
 
-from .explorer import Explorer, PaperExplorer, build_explorer
+from .explorer import Explorer, build_explorer
+from .paper_mode import PaperExplorer
 
 __all__ = ["Explorer", "PaperExplorer", "build_explorer"]

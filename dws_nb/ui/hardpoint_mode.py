@@ -3,6 +3,11 @@
 One controller again: (design, travel, rack) -> :func:`dws_nb.corner.solve.solve` ->
 :func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; curves over travel and
 rack are recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes.
+
+Analysis panels sit in a tab strip under the view (``self.panels``); the curves are the
+first.  Another panel (a sensitivity chart, an optimiser) plugs in with
+:meth:`HardpointExplorer.add_panel`; it can read ``self.design`` and call
+:meth:`HardpointExplorer.set_design` to propose a new one.
 """
 
 from __future__ import annotations
@@ -21,7 +26,9 @@ from ..corner import metrics as M
 from ..corner.result import CornerPose
 from ..corner.solve import solve
 from ..corner.sweep import sweep
-from .controls import status_html
+from .controls import PlayControl, slider, slider_row, status_html, status_widget
+from .layout import legend_html, mode_layout, tagged
+from .numfmt import fmt
 from .scene import HARDPOINTS, SuspensionScene
 
 TRAVEL_RANGE_MM = (-80.0, 80.0)
@@ -31,21 +38,29 @@ CURVE_POINTS = 41
 CURVE_KEYS = ("camber_deg", "toe_deg", "caster_deg", "kpi_deg")
 CURVE_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"]
 RC_KEY, RC_COLOR = "roll_center_z_mm", "#444444"
-def _fmt(v: float) -> str:
-    return "—" if not math.isfinite(v) else f"{v:.4g}" if abs(v) < 1e4 else f"{v:.0f}"
+#: What the preset selector says after an upload.
+UPLOADED = "{name} (uploaded)"
 
 
 def outputs_html(design: D.Design, met: M.Metrics) -> str:
-    """The outputs table: key, value, unit; the sign rule as each row's tooltip."""
+    """The outputs table: key, value (fixed decimals of its unit), unit; the definition and
+    sign rule as each row's tooltip."""
     rows = []
     for k in M.output_keys(design):
         v = float(np.asarray(met[k]))
         why = met.reasons.get(k, "") if not math.isfinite(v) else ""
         tip = html.escape(M.HELP[k] + (f" — undefined here: {why}" if why else ""), quote=True)
-        rows.append(f"<tr title='{tip}'><td>{k}</td><td style='text-align:right'>{_fmt(v)}</td>"
+        rows.append(f"<tr title='{tip}'><td>{k}</td><td style='text-align:right'>{fmt(v, M.UNITS[k])}</td>"
                     f"<td>{html.escape(M.UNITS[k])}</td></tr>")
     return ("<div style='font-family:monospace;font-size:12px'><table class='dws-outputs'>"
-            "<tr><th>output</th><th>value</th><th>unit</th></tr>" + "".join(rows) + "</table></div>")
+            "<tr><th>output (hover: definition)</th><th>value</th><th>unit</th></tr>" + "".join(rows)
+            + "</table></div>")
+
+
+def problems(message: str) -> list[str]:
+    """The core's one-line ``"source: a; b; c"`` validation message as its list of problems."""
+    _, sep, rest = message.partition(": ")
+    return [p for p in (rest if sep else message).split("; ") if p]
 
 
 def _download_link(text: str, filename: str, mime: str, label: str) -> str:
@@ -54,40 +69,53 @@ def _download_link(text: str, filename: str, mime: str, label: str) -> str:
             f"class='dws-download' style='margin-right:14px'>{html.escape(label)}</a>")
 
 
+def _finite_or(p, fallback) -> np.ndarray:
+    p = np.asarray(p, float)
+    return p if np.isfinite(p).all() else np.asarray(fallback, float)
+
+
 class HardpointExplorer:
     """Hardpoint mode of the explorer."""
 
-    def __init__(self, preset: str = "fs_front", width: int = 640, height: int = 460):
+    def __init__(self, preset: str = "fs_front", width: int = 720, height: int = 540):
         self.design = D.load_preset(preset)
-        self.preset = w.Dropdown(options=list(D.PRESETS), value=preset, description="Preset")
-        self.reload = w.Button(description="Reload preset", icon="undo",
-                               tooltip="Throw away edits and uploads: the selected preset as shipped")
-        self.upload = w.FileUpload(accept=".json", multiple=False, description="Upload design")
-        self.upload.add_class("dws-upload")
-        self.travel = w.FloatSlider(value=0.0, min=TRAVEL_RANGE_MM[0], max=TRAVEL_RANGE_MM[1], step=0.5,
-                                    description="travel mm", continuous_update=True,
-                                    tooltip="Wheel-centre vertical displacement from design, + = bump (mm)",
-                                    style={"description_width": "72px"}, layout=w.Layout(width="330px"))
-        self.travel.add_class("dws-slider-travel_mm")
-        self.rack = w.FloatSlider(value=0.0, min=RACK_RANGE_MM[0], max=RACK_RANGE_MM[1], step=0.5,
-                                  description="rack mm", continuous_update=True,
-                                  tooltip="tie_inner displacement along y from design, + = towards +y (left) (mm)",
-                                  style={"description_width": "72px"}, layout=w.Layout(width="330px"))
-        self.rack.add_class("dws-slider-rack_mm")
-        self.point = w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint")
-        self.coords = [w.FloatText(description=c, step=1.0, layout=w.Layout(width="160px"),
-                                   style={"description_width": "20px"}) for c in "xyz"]
-        for c, box in zip("xyz", self.coords):
-            box.add_class(f"dws-nudge-{c}")
-        self.status = w.HTML()
-        self.status.add_class("dws-status")
-        self.readout = w.HTML()
-        self.readout.add_class("dws-readout")
+        self.preset = tagged(w.Dropdown(options=list(D.PRESETS), value=preset, description="Design",
+                                        style={"description_width": "52px"}, layout=w.Layout(width="100%")),
+                             "dws-preset")
+        self.reload = w.Button(description="Reload preset", tooltip="Throw away edits and uploads: the "
+                               "selected preset as shipped", layout=w.Layout(width="auto"))
+        self.upload = tagged(w.FileUpload(accept=".json", multiple=False, description="Upload design (JSON)",
+                                          layout=w.Layout(width="auto")), "dws-upload")
+        self.travel = slider("travel_mm", "travel", 0.0, *TRAVEL_RANGE_MM, 0.5, ".1f",
+                             "Wheel-centre vertical displacement from design, + = bump (mm); design: 0")
+        self.rack = slider("rack_mm", "rack", 0.0, *RACK_RANGE_MM, 0.5, ".1f",
+                           "tie_inner displacement along y from design, + = towards +y (left) (mm); design: 0")
+        self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
+        self.point = w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint",
+                                style={"description_width": "70px"}, layout=w.Layout(width="100%"))
+        self.coords = [tagged(w.FloatText(description=c, step=1.0, layout=w.Layout(width="auto", flex="1 1 0",
+                                                                                   min_width="90px"),
+                                          style={"description_width": "14px"}), f"dws-nudge-{c}") for c in "xyz"]
+        self.status = status_widget()
+        self.readout = tagged(w.HTML(), "dws-readout")
         self.downloads = w.HTML()
-        self.view_buttons = w.ToggleButtons(options=list(HARDPOINTS.views), value="3D", description="View",
-                                            style={"button_width": "60px"})
+        self.view_buttons = tagged(w.ToggleButtons(options=list(HARDPOINTS.views), value="3D",
+                                                   style={"button_width": "56px"}), "dws-views")
+        self.toggles = {
+            "axis": tagged(w.Checkbox(value=False, description="steering axis", indent=False, layout=w.Layout(width="auto"),
+                                      tooltip="KPI / caster line lca_outer -> uca_outer, to the ground"),
+                           "dws-show-axis"),
+            "ic": tagged(w.Checkbox(value=False, description="instant centres", indent=False, layout=w.Layout(width="auto"),
+                                    tooltip="Front- and side-view instant centres (blue) and the swing arms to "
+                                            "the contact patch; at the patch when at infinity"), "dws-show-ic"),
+            "rc": tagged(w.Checkbox(value=False, description="roll centre", indent=False, layout=w.Layout(width="auto"),
+                                    tooltip="Kinematic roll centre (magenta) on the centreline y = 0"),
+                         "dws-show-rc")}
+        self.pin_button = tagged(w.ToggleButton(value=False, description="Pin as reference", layout=w.Layout(width="auto"),
+                                                tooltip="Keep this pose drawn as a ghost and its curves dashed"),
+                                 "dws-pin")
         pose = solve(self.design)
-        self.scene = SuspensionScene(pose.points, HARDPOINTS, width, height, wheel=self._wheel(pose),
+        self.scene = SuspensionScene(pose.points, HARDPOINTS, width, height, tyre=self._tyre(pose),
                                      ground_z=float(pose.contact_patch[2]))
         self._build_curves()
         self._filling = False
@@ -97,47 +125,71 @@ class HardpointExplorer:
 
         self.travel.observe(lambda _: self.update(), names="value")
         self.rack.observe(lambda _: self.update(), names="value")
-        self.preset.observe(lambda ch: self._load_preset(ch["new"]), names="value")
-        self.reload.on_click(lambda _: self._load_preset(self.preset.value))
+        self.preset.observe(self._on_preset, names="value")
+        self.reload.on_click(lambda _: self._load_preset(self._preset_name))
         self.upload.observe(self._on_upload, names="value")
         self.point.observe(lambda _: self._fill_coords(), names="value")
         for box in self.coords:
             box.observe(self._on_nudge, names="value")
         self.view_buttons.observe(lambda ch: self.scene.view(ch["new"]), names="value")
+        for name, box in self.toggles.items():
+            box.observe(lambda ch, name=name: self.scene.show_overlay(name, ch["new"]), names="value")
+        self.pin_button.observe(lambda ch: self.pin(ch["new"]), names="value")
+        self._preset_name = preset
+        self._solved: tuple | None = None
         self.update()
 
-        left = w.VBox([self.preset, w.HBox([self.reload, self.upload]), self.travel, self.rack,
-                       w.HTML("<b>Move a hardpoint (mm)</b>"), self.point, *self.coords, self.downloads],
-                      layout=w.Layout(width="360px"))
-        right = w.VBox([self.status, self.view_buttons, self.scene.renderer, w.HBox([self.fig_travel, self.fig_rack])])
-        self.widget = w.HBox([left, right, self.readout])
+        self.panels = tagged(w.Tab(children=[self.curves_panel], titles=("Curves",)), "dws-panels")
+        controls = [self.preset, w.HBox([self.reload, self.upload], layout=w.Layout(flex_flow="row wrap")),
+                    w.HTML("<b>Travel and steer (mm)</b>"), slider_row(self.travel, 0.0, "design"), self.plays["travel_mm"].widget,
+                    slider_row(self.rack, 0.0, "design"), self.plays["rack_mm"].widget,
+                    w.HTML("<b>Move a hardpoint (mm)</b>"), self.point,
+                    w.HBox(self.coords, layout=w.Layout(width="100%")), self.downloads]
+        bar = w.HBox([self.view_buttons, *self.toggles.values(), self.pin_button],
+                     layout=w.Layout(flex_flow="row wrap", align_items="center"))
+        self.widget = mode_layout("Hardpoints (mm): a design, its wheel and every output", self.status,
+                                  controls=controls, view=[bar, self.scene.renderer], readout=self.readout,
+                                  bottom=[self.panels])
         self.widget.add_class("dws-mode-hardpoint")
 
+    def add_panel(self, title: str, widget: w.Widget) -> int:
+        """Add an analysis panel (a tab under the view); returns its index."""
+        self.panels.children = (*self.panels.children, widget)
+        self.panels.set_title(len(self.panels.children) - 1, title)
+        return len(self.panels.children) - 1
+
     # ---- helpers --------------------------------------------------------------------
-    def _wheel(self, pose: CornerPose):
-        return (pose.points["wheel_center"], pose.spin_axis, self.design.loaded_radius)
+    def _tyre(self, pose: CornerPose):
+        return (pose.points["wheel_center"], pose.spin_axis, self.design.loaded_radius, pose.contact_patch)
 
     def _build_curves(self) -> None:
         def figure(xlabel: str, title: str, cls: str):
-            xs, ys = bq.LinearScale(), bq.LinearScale()
-            lines = bq.Lines(x=np.zeros(CURVE_POINTS), y=np.zeros((len(CURVE_KEYS), CURVE_POINTS)),
-                             scales={"x": xs, "y": ys}, colors=CURVE_COLORS, labels=list(CURVE_KEYS),
-                             display_legend=True)
-            rc_scale = bq.LinearScale()
-            rc = bq.Lines(x=np.zeros(CURVE_POINTS), y=np.zeros(CURVE_POINTS), scales={"x": xs, "y": rc_scale},
-                          colors=[RC_COLOR], labels=[RC_KEY], display_legend=True, line_style="dash_dotted")
+            xs, ys, rc_scale = bq.LinearScale(), bq.LinearScale(), bq.LinearScale()
+            marks = []
+            for dashed in (True, False):  # the pinned reference (dashed) under the live curves
+                style = {"line_style": "dashed", "opacities": [0.7] * 4, "visible": False} if dashed else {}
+                angles = bq.Lines(x=np.zeros(CURVE_POINTS), y=np.zeros((len(CURVE_KEYS), CURVE_POINTS)),
+                                  scales={"x": xs, "y": ys}, colors=CURVE_COLORS, labels=list(CURVE_KEYS), **style)
+                rc = bq.Lines(x=np.zeros(CURVE_POINTS), y=np.zeros(CURVE_POINTS), scales={"x": xs, "y": rc_scale},
+                              colors=[RC_COLOR], labels=[RC_KEY], line_style="dashed" if dashed else "dash_dotted",
+                              visible=not dashed)
+                marks.append((angles, rc))
             marker = bq.Lines(x=[0.0, 0.0], y=[0.0, 0.0], scales={"x": xs, "y": ys}, colors=["#555555"],
                               line_style="dashed")
-            fig = bq.Figure(marks=[lines, rc, marker], title=title,
-                            axes=[bq.Axis(scale=xs, label=xlabel), bq.Axis(scale=ys, side="left", label="deg"),
+            fig = bq.Figure(marks=[*marks[0], *marks[1], marker], title=title,
+                            axes=[bq.Axis(scale=xs, label=xlabel), bq.Axis(scale=ys, side="left", label="angle (deg)"),
                                   bq.Axis(scale=rc_scale, side="right", label="roll centre (mm)", grid_lines="none")],
-                            fig_margin={"top": 40, "bottom": 40, "left": 50, "right": 50},
-                            layout=w.Layout(width="440px", height="290px"))
-            fig.add_class(cls)
-            return fig, (lines, rc), marker
+                            fig_margin={"top": 36, "bottom": 40, "left": 55, "right": 55},
+                            layout=w.Layout(width="auto", height="290px", min_width="0"))
+            tagged(fig, cls, "dws-curves")
+            return fig, marks[1], marks[0], marker
 
-        self.fig_travel, self.lines_travel, self.mark_travel = figure("travel (mm)", "over travel", "dws-curves-travel")
-        self.fig_rack, self.lines_rack, self.mark_rack = figure("rack (mm)", "over rack (steer)", "dws-curves-rack")
+        self.fig_travel, self.lines_travel, self.ref_travel, self.mark_travel = figure(
+            "travel (mm)", "over travel", "dws-curves-travel")
+        self.fig_rack, self.lines_rack, self.ref_rack, self.mark_rack = figure(
+            "rack (mm)", "over rack (steer)", "dws-curves-rack")
+        key = legend_html([*CURVE_KEYS, f"{RC_KEY} (right axis, -.-)"], [*CURVE_COLORS, RC_COLOR], dashed_note=True)
+        self.curves_panel = w.VBox([w.HTML(key), tagged(w.Box([self.fig_travel, self.fig_rack]), "dws-figures")])
 
     def _fill_coords(self) -> None:
         self._filling = True
@@ -147,15 +199,43 @@ class HardpointExplorer:
         finally:
             self._filling = False
 
-    def _set_design(self, design: D.Design, note: str = "") -> None:
+    def set_design(self, design: D.Design, note: str = "") -> None:
+        """Show ``design`` (from a preset, an upload, an edit or a plugged-in panel)."""
         self.design = design
         self._version += 1
         self._fill_coords()
+        pose = solve(design, float(self.travel.value), float(self.rack.value))
+        if pose.ok:
+            self.scene.fit(pose.points, self._tyre(pose), ground_z=float(solve(design).contact_patch[2]))
         self.update(note)
 
+    def pin(self, on: bool) -> None:
+        """Pin (or unpin) the pose and curves on screen as the reference to compare with."""
+        self.scene.pin(on)
+        for live, ref in ((self.lines_travel, self.ref_travel), (self.lines_rack, self.ref_rack)):
+            for a, b in zip(live, ref):
+                with b.hold_sync():
+                    if on:
+                        b.x, b.y = a.x, a.y
+                    b.visible = bool(on and a.visible)
+
     # ---- events ---------------------------------------------------------------------
+    def _on_preset(self, change) -> None:
+        if change["new"] in D.PRESETS and not self._filling:
+            self._load_preset(change["new"])
+
     def _load_preset(self, name: str) -> None:
-        self._set_design(D.load_preset(name), f"Loaded preset {name}.")
+        self._preset_name = name
+        self._show_in_selector(name)
+        self.set_design(D.load_preset(name), f"Loaded preset {name}.")
+
+    def _show_in_selector(self, label: str) -> None:
+        self._filling = True
+        try:
+            self.preset.options = list(D.PRESETS) + ([] if label in D.PRESETS else [label])
+            self.preset.value = label
+        finally:
+            self._filling = False
 
     def _on_upload(self, change) -> None:
         files = change["new"]
@@ -166,9 +246,13 @@ class HardpointExplorer:
         try:
             design = D.design_from_json(bytes(f["content"]).decode("utf-8"), source=name)
         except (ValueError, UnicodeDecodeError) as exc:  # UnicodeDecodeError is a ValueError too
-            self.status.value = status_html("error", f"{name} was not loaded, the current design is kept: {exc}")
+            found = problems(str(exc))
+            head = f"{name} was not loaded, the current design is kept: "
+            text = head + (found[0] if len(found) == 1 else f"{len(found)} problems, the first: {found[0]}")
+            self.status.value = status_html("error", text, found if len(found) > 1 else ())
             return
-        self._set_design(design, f"Loaded {name}.")
+        self._show_in_selector(UPLOADED.format(name=design.name or name))
+        self.set_design(design, f"Loaded {name}.")
 
     def _on_nudge(self, change) -> None:
         if self._filling:
@@ -181,24 +265,39 @@ class HardpointExplorer:
             self._fill_coords()
             self.status.value = status_html("error", f"That move was not applied: {exc}")
             return
-        self._set_design(design)
+        self.set_design(design)
 
     # ---- controller -----------------------------------------------------------------
     def update(self, note: str = "") -> None:
         """Solve the pose, refresh scene, outputs, status and curves; never raises."""
         try:
-            pose = solve(self.design, float(self.travel.value), float(self.rack.value))
+            travel, rack = float(self.travel.value), float(self.rack.value)
+            if not note and self._solved == (self._version, travel, rack):
+                return  # a page echoing a value back is no change
+            pose = solve(self.design, travel, rack)
             met = M.compute(pose)
             if pose.ok:
-                self.scene.show(pose.points, wheel=self._wheel(pose))
+                self.scene.show(pose.points, tyre=self._tyre(pose))
+                self._overlays(pose, met)
             text = pose.message + ("" if pose.ok else " The drawing keeps the last pose that assembled.")
             extra = met.note() if pose.ok else ""
             self.status.value = status_html(pose.status, " ".join(t for t in (note, text, extra) if t))
             self.readout.value = outputs_html(self.design, met)
             self._update_curves()
+            self._solved = (self._version, travel, rack)
         except Exception:  # the UI boundary: keep the app alive and say what happened
             self.status.value = status_html("error", "internal error, the app keeps running: "
                                              + traceback.format_exc(limit=1).strip().splitlines()[-1])
+
+    def _overlays(self, pose: CornerPose, met: M.Metrics) -> None:
+        """Instant centres and roll centre of the pose; one at infinity is drawn at the patch."""
+        C, W = pose.contact_patch, pose.points["wheel_center"]
+        v = {k: float(np.asarray(met[k])) for k in ("fvic_y_mm", "fvic_z_mm", "svic_x_mm", "svic_z_mm", RC_KEY)}
+        fvic = _finite_or((W[0], v["fvic_y_mm"], v["fvic_z_mm"]), C)
+        svic = _finite_or((v["svic_x_mm"], W[1], v["svic_z_mm"]), C)
+        rc = _finite_or((W[0], 0.0, self.scene.ground_z + v[RC_KEY]), C)
+        self.scene.set_overlay("ic", [[C, fvic], [C, svic]], [fvic, svic])
+        self.scene.set_overlay("rc", [[C, rc]], [rc])
 
     def _update_curves(self) -> None:
         travel, rack = float(self.travel.value), float(self.rack.value)
@@ -219,7 +318,8 @@ class HardpointExplorer:
                                       (self.lines_rack, self.mark_rack, rack)):
             y = np.asarray(lines.y, dtype=float)
             lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if np.isfinite(y).any() else (-1.0, 1.0)
-            marker.x, marker.y = [x, x], [lo, hi]
+            with marker.hold_sync():
+                marker.x, marker.y = [x, x], [lo, hi]
 
 
 def _set_lines(marks: tuple[bq.Lines, bq.Lines], x: np.ndarray, table) -> None:

@@ -4,9 +4,13 @@ Colour code (paper, section 5.2): red upper arm, purple lower arm, green upright
 tie rod; joints as dots.  Where a loop cannot close, the open joint is bridged by an
 orange segment and its two ends turn orange (the paper's Figure 3c,d, made explicit).
 
-Every link is one segment of a single ``LineSegments2`` and every joint one vertex of a
-single ``Points`` object, so a pose update is one or two widget messages (BROWSER.md).
-Axes are the paper's (x lateral, y longitudinal, z up); the camera's up is +z.
+Every link (and the tyre) is one segment of a single ``LineSegments2`` and every joint
+one vertex of a single ``Points`` object, so a pose update is two widget messages
+(BROWSER.md).  The floor is drawn by us as line segments in the ground plane: no object
+here sets an Euler ``rotation`` (pythreejs issue 413: the front-end sends the order back
+lower-cased and the kernel raises ``TraitError`` on every page load).  Axes are the
+model's, the camera's up is +z.  Overlays (steering axis, instant centres, roll centre)
+and the pinned "ghost" are separate objects, hidden until asked for.
 """
 
 from __future__ import annotations
@@ -17,29 +21,42 @@ from typing import Mapping
 import numpy as np
 import pythreejs as three
 
+from .scene_geometry import (FLOOR_LINES, floor_segments, look_at_quaternion, steering_axis_segment,
+                             tyre_colors, tyre_segments)
+
 RED = (1.0, 0.0, 0.0)
 PURPLE = (0.5, 0.0, 0.5)
 GREEN = (0.0, 0.7, 0.0)
 BLACK = (0.0, 0.0, 0.0)
 ORANGE = (1.0, 0.55, 0.0)
-
 GREY = (0.35, 0.35, 0.35)
-LIGHT = (0.6, 0.6, 0.6)
+#: The floor's colour: a blue grey no link, joint or tyre uses (a browser test finds it by pixels).
+FLOOR = "#8fa8d8"
+AXIS_COLOUR = (0.95, 0.6, 0.0)
+IC_COLOUR = (0.0, 0.45, 0.95)
+RC_COLOUR = (0.85, 0.0, 0.6)
+#: The ghost of a pinned pose: drawn at this opacity.
+GHOST_OPACITY = 0.28
+#: Camera field of view (deg) and the margin around the linkage when the camera is fitted.
+FOV_DEG = 40.0
+FIT_MARGIN = 0.9
 Colour = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class Layout:
     """What a scene draws: links ``(from, to, colour)`` and joints ``(name, colour)`` by
-    point name, the camera directions of the view buttons, the axis labels, and the
-    factor from the model's length unit to scene units."""
+    point name, the camera directions of the view buttons, the axis labels, the factor
+    from the model's length unit to scene units, and whether a tyre is drawn about
+    ``"wheel_center"``; ``axis`` names the two points of the steering axis (lower, upper)."""
 
     links: tuple[tuple[str, str, Colour], ...]
     joints: tuple[tuple[str, Colour], ...]
     views: dict[str, tuple[float, float, float]]
     labels: tuple[tuple[str, tuple[float, float, float]], ...]
+    axis: tuple[str, str]
     scale: float = 1.0
-    wheel_segments: int = 0  # > 0: draw a wheel circle from "wheel_center", the spin axis and its radius
+    tyre: bool = False
 
     @property
     def joint_index(self) -> dict[str, int]:
@@ -64,6 +81,7 @@ PAPER = Layout(
     ),
     views={"front": (0.0, -1.0, 0.0), "side": (1.0, 0.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.0, -1.4, 0.8)},
     labels=(("x lateral", (1.35, 0, 0)), ("y", (0, 1.2, 0)), ("z up", (0, 0, 1.2))),
+    axis=("LCAout", "UCAout"),
 )
 
 #: A hardpoint design (ISO 8855: x forward, y left, z up; mm drawn at 1 scene unit per 150 mm).
@@ -83,68 +101,23 @@ HARDPOINTS = Layout(
     ),
     views={"front": (1.0, 0.0, 0.0), "side": (0.0, 1.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.3, 1.2, 0.8)},
     labels=(("x forward", (1.6, 0, 0)), ("y left", (0, 1.4, 0)), ("z up", (0, 0, 1.3))),
+    axis=("lca_outer", "uca_outer"),
     scale=1.0 / 150.0,
-    wheel_segments=36,
+    tyre=True,
 )
 
 
-def look_at_quaternion(position, target, up=(0.0, 0.0, 1.0)) -> tuple[float, float, float, float]:
-    """three.js quaternion ``(x, y, z, w)`` of a camera at ``position`` looking at ``target``.
-
-    A three.js camera looks down its local -z with local +y up.
-    """
-    z = np.asarray(position, float) - np.asarray(target, float)
-    z /= np.linalg.norm(z)
-    x = np.cross(up, z)
-    if np.linalg.norm(x) < 1e-9:  # looking straight along up: pick any x
-        x = np.array([1.0, 0.0, 0.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    R = np.column_stack([x, y, z])
-    w = np.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
-    if w > 1e-6:
-        q = ((R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w)
-    else:  # 180 degree rotation
-        k = int(np.argmax(np.diag(R)))
-        i, j = (k + 1) % 3, (k + 2) % 3
-        s = np.sqrt(max(0.0, 1.0 + R[k, k] - R[i, i] - R[j, j])) * 2.0
-        v = np.zeros(3)
-        v[k] = s / 4.0
-        v[i] = (R[i, k] + R[k, i]) / s
-        v[j] = (R[j, k] + R[k, j]) / s
-        q = (*v, (R[j, i] - R[i, j]) / s)
-    return tuple(float(c) for c in q)
-
-
-def wheel_circle(center, axis, radius: float, n: int) -> np.ndarray:
-    """``n`` segments ``(n, 2, 3)`` of the circle of ``radius`` about ``center`` normal to ``axis``."""
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    u = np.cross(a, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(a, u)
-    t = np.linspace(0.0, 2 * np.pi, n + 1)
-    ring = np.asarray(center, float) + radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
-    return np.stack([ring[:-1], ring[1:]], axis=1)
-
-
-def link_positions(layout: Layout, points: Mapping[str, np.ndarray], center: np.ndarray,
-                   wheel: tuple | None = None) -> np.ndarray:
-    """Segment end points ``(n, 2, 3)`` (float32, scene units), shifted by ``-center``."""
+def _segments(layout: Layout, points: Mapping[str, np.ndarray], tyre: tuple | None) -> np.ndarray:
+    """Every drawn segment ``(n, 2, 3)`` in model units: links, then the tyre's."""
     segs = np.array([[points[a], points[b]] for a, b, _ in layout.links], dtype=float)
-    if layout.wheel_segments:
-        segs = np.concatenate([segs, wheel_circle(*wheel, layout.wheel_segments)]) if wheel is not None else \
-            np.concatenate([segs, np.repeat(segs[-1:], layout.wheel_segments, axis=0)])
-    return ((segs - center) * layout.scale).astype(np.float32)
+    if layout.tyre:
+        segs = np.concatenate([segs, tyre_segments(*tyre)])
+    return segs
 
 
-def link_colors(layout: Layout) -> np.ndarray:
-    colours = [(c, c) for *_, c in layout.links] + [(LIGHT, LIGHT)] * layout.wheel_segments
-    return np.array(colours, dtype=np.float32)
-
-
-def joint_positions(layout: Layout, points: Mapping[str, np.ndarray], center: np.ndarray) -> np.ndarray:
-    return ((np.array([points[n] for n, _ in layout.joints], dtype=float) - center) * layout.scale).astype(np.float32)
+def _colors(layout: Layout) -> np.ndarray:
+    colours = np.array([(c, c) for *_, c in layout.links], dtype=np.float32)
+    return np.concatenate([colours, tyre_colors()]) if layout.tyre else colours
 
 
 def joint_colors(layout: Layout, broken: tuple = ()) -> np.ndarray:
@@ -156,62 +129,147 @@ def joint_colors(layout: Layout, broken: tuple = ()) -> np.ndarray:
     return colors
 
 
+def _lines(positions: np.ndarray, colour_pairs: np.ndarray, width: float, opacity: float = 1.0):
+    geometry = three.LineSegmentsGeometry(positions=positions, colors=colour_pairs)
+    mesh = three.LineSegments2(geometry, three.LineMaterial(linewidth=width, vertexColors="VertexColors",
+                                                            transparent=opacity < 1.0, opacity=opacity))
+    mesh.frustumCulled = False
+    return geometry, mesh
+
+
+class _Overlay:
+    """Segments plus points in one colour, hidden until shown (an optional drawing)."""
+
+    def __init__(self, n_segments: int, n_points: int, colour: Colour):
+        self.segments = np.zeros((n_segments, 2, 3))
+        self.points = np.zeros((n_points, 3))
+        self.geometry, self.lines = _lines(self.segments.astype(np.float32),
+                                           np.full((n_segments, 2, 3), colour, np.float32), 3.0)
+        self._pos = three.BufferAttribute(array=self.points.astype(np.float32))
+        self.dots = three.Points(three.BufferGeometry(attributes={"position": self._pos}),
+                                 three.PointsMaterial(size=12, sizeAttenuation=False, color=_hex(colour)))
+        self.dots.frustumCulled = False
+        self.lines.visible = self.dots.visible = False
+
+    @property
+    def objects(self):
+        return [self.lines, self.dots]
+
+    def set(self, segments, points, center, scale) -> None:
+        """New data (model units); sent to the front-end only while shown."""
+        self.segments, self.points = np.asarray(segments, float), np.asarray(points, float)
+        if self.lines.visible:
+            self._send(center, scale)
+
+    def show(self, on: bool, center, scale) -> None:
+        if on:
+            self._send(center, scale)
+        self.lines.visible = self.dots.visible = bool(on)
+
+    def _send(self, center, scale) -> None:
+        self.geometry.positions = ((self.segments - center) * scale).astype(np.float32)
+        self._pos.array = ((self.points - center) * scale).astype(np.float32)
+
+
+def _hex(c: Colour) -> str:
+    return "#" + "".join(f"{round(255 * v):02x}" for v in c)
+
+
 class SuspensionScene:
     """The 3D view: one renderer, one scene, updated in place by :meth:`show`."""
 
-    def __init__(self, points: Mapping[str, np.ndarray], layout: Layout = PAPER, width: int = 640,
-                 height: int = 480, wheel: tuple | None = None, ground_z: float | None = None):
-        """``wheel`` is ``(centre, spin axis, radius)`` for layouts that draw one; the ground
-        grid is at ``ground_z`` (model units), else under the lowest joint."""
+    def __init__(self, points: Mapping[str, np.ndarray], layout: Layout = PAPER, width: int = 720,
+                 height: int = 540, tyre: tuple | None = None, ground_z: float | None = None):
+        """``tyre`` is ``(wheel centre, spin axis, loaded radius, contact patch)`` for layouts
+        that draw one (model units); the floor is at ``ground_z``, else under the lowest joint."""
         self.layout = layout
-        # Centre the drawing on the starting pose so the default camera target (the
-        # origin) is the linkage: camera calls made from Python are lost in Voila.
-        self.center = np.mean([points[n] for n, _ in layout.joints], axis=0)
-        self.links = three.LineSegmentsGeometry(positions=link_positions(layout, points, self.center, wheel),
-                                                colors=link_colors(layout))
-        self.link_mesh = three.LineSegments2(self.links, three.LineMaterial(linewidth=5, vertexColors="VertexColors"))
-        self.link_mesh.frustumCulled = False
-        self._joint_pos = three.BufferAttribute(array=joint_positions(layout, points, self.center))
+        self.view_name = "3D"
+        self._fit_frame(points, tyre, ground_z)
+        self._points, self._tyre, self._broken = dict(points), tyre, ()
+        self.links, self.link_mesh = _lines(self._scene(_segments(layout, points, tyre)), _colors(layout), 5.0)
+        self._joint_pos = three.BufferAttribute(array=self._joints(points))
         self._joint_col = three.BufferAttribute(array=joint_colors(layout))
-        self._broken: tuple = ()
         self.joints = three.Points(
             three.BufferGeometry(attributes={"position": self._joint_pos, "color": self._joint_col}),
             three.PointsMaterial(size=14, sizeAttenuation=False, vertexColors="VertexColors"))
         self.joints.frustumCulled = False
+        self._ghost_model = _segments(layout, points, tyre)
+        self.ghost, self.ghost_mesh = _lines(self._scene(self._ghost_model), _colors(layout), 3.0, GHOST_OPACITY)
+        self.ghost_mesh.visible = False
+        self.overlays = {"axis": _Overlay(1, 1, AXIS_COLOUR), "ic": _Overlay(2, 2, IC_COLOUR),
+                         "rc": _Overlay(1, 1, RC_COLOUR)}
 
-        origin = -self.center * layout.scale
-        if ground_z is None:
-            ground_z = min(float(points[n][2]) for n, _ in layout.joints)
-        grid = three.GridHelper(8, 16, "#9a9a9a", "#d0d0d0")
-        grid.rotation = (np.pi / 2, 0.0, 0.0, "XYZ")  # three.js grids lie in XZ; ours in XY
-        grid.position = (0.0, 0.0, float((ground_z - self.center[2]) * layout.scale))
-        axes = three.AxesHelper(1.0)
-        axes.position = tuple(float(c) for c in origin)
-        labels = [self._label(text, tuple(origin + np.asarray(d))) for text, d in layout.labels]
+        self._floor_pos = three.BufferAttribute(array=self._floor())
+        floor = three.LineSegments(three.BufferGeometry(attributes={"position": self._floor_pos}),
+                                   three.LineBasicMaterial(color=FLOOR))
+        floor.frustumCulled = False
+        self.axes = three.AxesHelper(1.0)
+        self.labels = [self._label(text) for text, _ in layout.labels]
+        self._place_helpers()
 
-        self.camera = three.PerspectiveCamera(fov=40, aspect=width / height, near=0.05, far=200, up=(0, 0, 1))
+        self.camera = three.PerspectiveCamera(fov=FOV_DEG, aspect=width / height, near=0.05, far=400, up=(0, 0, 1))
         self.controls = three.OrbitControls(controlling=self.camera, target=(0.0, 0.0, 0.0))
+        overlays = [o for ov in self.overlays.values() for o in ov.objects]
         self.scene = three.Scene(
-            children=[self.link_mesh, self.joints, grid, axes, *labels, self.camera,
-                      three.AmbientLight(intensity=0.9), three.HemisphereLight(intensity=0.4)],
+            children=[floor, self.link_mesh, self.joints, self.ghost_mesh, *overlays, self.axes, *self.labels,
+                      self.camera, three.AmbientLight(intensity=0.9), three.HemisphereLight(intensity=0.4)],
             background="#f7f7f7")
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
                                        width=width, height=height, antialias=True)
         self.renderer.add_class("dws-scene")
         self.view("3D")
 
+    # ---- frame: centre, size, ground ------------------------------------------------
+    def _fit_frame(self, points, tyre, ground_z) -> None:
+        pts = np.array([points[n] for n, _ in self.layout.joints], dtype=float)
+        self.center = pts.mean(axis=0)
+        reach = np.linalg.norm(pts - self.center, axis=1).max()
+        if tyre is not None:
+            reach = max(reach, np.linalg.norm(tyre[0] - self.center) + tyre[2])
+        self.radius = max(float(reach) * self.layout.scale, 0.5)  # scene units
+        self.ground_z = float(pts[:, 2].min() if ground_z is None else ground_z)
+
+    def _scene(self, model_xyz) -> np.ndarray:
+        return ((np.asarray(model_xyz, float) - self.center) * self.layout.scale).astype(np.float32)
+
+    def _joints(self, points) -> np.ndarray:
+        return self._scene([points[n] for n, _ in self.layout.joints])
+
+    def _floor(self) -> np.ndarray:
+        z = (self.ground_z - self.center[2]) * self.layout.scale
+        return floor_segments(1.6 * self.radius, z).reshape(-1, 3).astype(np.float32)
+
+    def _place_helpers(self) -> None:
+        origin = -self.center * self.layout.scale
+        self.axes.position = tuple(float(c) for c in origin)
+        for sprite, (_, d) in zip(self.labels, self.layout.labels):
+            sprite.position = tuple(float(c) for c in origin + np.asarray(d))
+
     @staticmethod
-    def _label(text: str, position) -> three.Sprite:
+    def _label(text: str) -> three.Sprite:
         sprite = three.Sprite(three.SpriteMaterial(
             map=three.TextTexture(string=text, color="#333333", size=48, squareTexture=False),
             transparent=True, depthTest=False))
         sprite.scale = (0.6, 0.15, 1.0)
-        sprite.position = tuple(float(c) for c in position)
         return sprite
 
-    def view(self, name: str, distance: float = 7.0) -> None:
-        """Put the camera on one of the layout's views, looking at the linkage."""
+    def fit(self, points: Mapping[str, np.ndarray], tyre: tuple | None = None, ground_z: float | None = None) -> None:
+        """Re-centre the drawing, floor and camera on a new linkage (a new design)."""
+        self._fit_frame(points, tyre, ground_z)
+        self._floor_pos.array = self._floor()
+        self._place_helpers()
+        self.ghost.positions = self._scene(self._ghost_model)
+        for ov in self.overlays.values():
+            ov.show(ov.lines.visible, self.center, self.layout.scale)
+        self.show(points, self._broken, tyre)
+        self.view(self.view_name)
+
+    # ---- camera ---------------------------------------------------------------------
+    def view(self, name: str) -> None:
+        """Put the camera on one of the layout's views, the whole linkage in the picture."""
+        self.view_name = name
         d = np.asarray(self.layout.views[name], float)
+        distance = FIT_MARGIN * self.radius / np.sin(np.radians(FOV_DEG) / 2)
         position = distance * d / np.linalg.norm(d)
         up = (0.0, 1.0, 0.0) if name == "top" else (0.0, 0.0, 1.0)
         with self.camera.hold_sync():
@@ -219,11 +277,34 @@ class SuspensionScene:
             self.camera.quaternion = look_at_quaternion(position, (0.0, 0.0, 0.0), up)
         self.controls.target = (0.0, 0.0, 0.0)
 
-    def show(self, points: Mapping[str, np.ndarray], broken: tuple = (), wheel: tuple | None = None) -> None:
+    # ---- drawing --------------------------------------------------------------------
+    def show(self, points: Mapping[str, np.ndarray], broken: tuple = (), tyre: tuple | None = None) -> None:
         """Move the linkage to ``points``; ``broken`` joints (pairs of names) turn orange."""
-        self.links.positions = link_positions(self.layout, points, self.center, wheel)
-        self._joint_pos.array = joint_positions(self.layout, points, self.center)
+        self._points, self._tyre = dict(points), tyre
+        self.links.positions = self._scene(_segments(self.layout, points, tyre))
+        self._joint_pos.array = self._joints(points)
         names = tuple((a, b) for a, b, *_ in broken)
         if names != self._broken:
             self._joint_col.array = joint_colors(self.layout, broken)
             self._broken = names
+        low, high = (points[n] for n in self.layout.axis)
+        seg = steering_axis_segment(low, high, self.ground_z)
+        self.overlays["axis"].set(seg[None], seg[:1], self.center, self.layout.scale)
+
+    def show_overlay(self, name: str, on: bool) -> None:
+        """Show or hide an overlay: ``"axis"`` (steering axis to the ground), ``"ic"``, ``"rc"``."""
+        self.overlays[name].show(on, self.center, self.layout.scale)
+
+    def set_overlay(self, name: str, segments, points) -> None:
+        """New data for the ``"ic"`` or ``"rc"`` overlay (model units)."""
+        self.overlays[name].set(segments, points, self.center, self.layout.scale)
+
+    def pin(self, on: bool) -> None:
+        """Keep (or drop) the pose on screen now as a translucent ghost."""
+        if on:
+            self._ghost_model = _segments(self.layout, self._points, self._tyre)
+            self.ghost.positions = self._scene(self._ghost_model)
+        self.ghost_mesh.visible = bool(on)
+
+
+__all__ = ["FLOOR_LINES", "HARDPOINTS", "PAPER", "Layout", "SuspensionScene", "joint_colors", "look_at_quaternion"]
