@@ -148,29 +148,40 @@ class Watch:
 
 
 @contextlib.contextmanager
-def browser(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = ()):
-    """Yield a fresh headless Chromium context (one profile) with the draw probe installed."""
+def playwright_session():
+    """One Playwright driver; every browser of a test module can be launched from it."""
     from playwright.sync_api import sync_playwright
 
+    with sync_playwright() as p:
+        yield p
+
+
+@contextlib.contextmanager
+def browser(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = (), pw=None):
+    """Yield a fresh headless Chromium context (one profile) with the draw probe installed,
+    launched from ``pw`` (a :func:`playwright_session`) or from a driver of its own."""
+    if pw is None:
+        with playwright_session() as own, browser(width, height, flags, own) as ctx:
+            yield ctx
+        return
     profile = tempfile.mkdtemp(prefix="dws-chromium-")
     try:
-        with sync_playwright() as p:
-            ctx = p.chromium.launch_persistent_context(
-                profile, executable_path=CHROMIUM, headless=True, args=[*CHROMIUM_FLAGS, *flags],
-                viewport={"width": width, "height": height})
-            ctx.add_init_script(DRAW_PROBE)
-            try:
-                yield ctx
-            finally:
-                ctx.close()
+        ctx = pw.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, headless=True, args=[*CHROMIUM_FLAGS, *flags],
+            viewport={"width": width, "height": height})
+        ctx.add_init_script(DRAW_PROBE)
+        try:
+            yield ctx
+        finally:
+            ctx.close()
     finally:
         shutil.rmtree(profile, ignore_errors=True)
 
 
 @contextlib.contextmanager
-def browser_page(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = ()):
+def browser_page(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = (), pw=None):
     """Yield ``(page, watch)`` in a fresh headless Chromium profile."""
-    with browser(width, height, flags) as ctx:
+    with browser(width, height, flags, pw) as ctx:
         page = ctx.pages[0] if ctx.pages else ctx.new_page()
         yield page, Watch(page)
 
@@ -246,34 +257,32 @@ def set_slider(page, name: str, value: float, scope: str = "") -> None:
     page.keyboard.press("Enter")
 
 
-#: Geometry of the layout from inside the page: per slider, its value box as drawn
-#: (clipped by every ancestor that clips, and by the viewport once scrolled into view)
-#: and its track width; the boxes of the controls, scene, readout and curves.
+#: Geometry of the layout from inside the page: per slider, whether its value box is
+#: fully visible once scrolled into view (hit-tested) and its track width; the boxes of
+#: the controls, scene, readout and curves.
 LAYOUT_PROBE = """
 (scope) => {
   const root = document.querySelector(scope);
-  const clip = (el) => {
-    let r = el.getBoundingClientRect();
-    let box = {l: r.left, t: r.top, r: r.right, b: r.bottom};
-    for (let a = el.parentElement; a; a = a.parentElement) {
-      const cs = getComputedStyle(a);
-      if (cs.overflowX !== 'visible' || cs.overflowY !== 'visible') {
-        const q = a.getBoundingClientRect();
-        box = {l: Math.max(box.l, q.left), t: Math.max(box.t, q.top), r: Math.min(box.r, q.right), b: Math.min(box.b, q.bottom)};
-      }
+  // fully visible = at 3 x 3 points inside the box, the element on top is the box itself:
+  // this sees clipping by any ancestor, the viewport's edge, and anything drawn over it
+  const seen = (el) => {
+    const r = el.getBoundingClientRect();
+    let hits = 0, by = '';
+    for (const fx of [0.15, 0.5, 0.85]) for (const fy of [0.2, 0.5, 0.8]) {
+      const top = document.elementFromPoint(r.left + fx * r.width, r.top + fy * r.height);
+      if (top && (top === el || el.contains(top))) hits++;
+      else if (!by) by = top ? (top.className || top.tagName) : 'outside the viewport';
     }
-    box = {l: Math.max(box.l, 0), t: Math.max(box.t, 0), r: Math.min(box.r, innerWidth), b: Math.min(box.b, innerHeight)};
-    const vis = Math.max(0, box.r - box.l) * Math.max(0, box.b - box.t);
-    return {area: r.width * r.height, visible: vis, w: r.width, h: r.height};
+    return {area: r.width * r.height, hits, w: r.width, by};
   };
   const sliders = [];
   for (const s of root.querySelectorAll('.dws-slider')) {
     const name = [...s.classList].find(c => c.startsWith('dws-slider-')).slice(11);
     const value = s.querySelector('.widget-readout');
     value.scrollIntoView({block: 'center', inline: 'nearest'});
-    const v = clip(value);
+    const v = seen(value);
     const track = s.querySelector('.slider-container').getBoundingClientRect().width;
-    sliders.push({name, value_area: v.area, value_visible: v.visible, value_w: v.w, track, text: value.innerText});
+    sliders.push({name, value_area: v.area, hits: v.hits, value_w: v.w, track, text: value.innerText, by: v.by});
   }
   const boxes = [];
   for (const sel of ['.dws-controls', '.dws-scene', '.dws-readout', '.dws-curves']) {
@@ -300,8 +309,9 @@ def layout_problems(page, scope: str) -> list[str]:
     if not geo["sliders"]:
         bad.append(f"no slider found in {scope}")
     for s in geo["sliders"]:
-        if s["value_area"] < 100 or s["value_visible"] < s["value_area"] - 1.0:
-            bad.append(f"slider {s['name']}: value box {s['value_visible']:.0f} of {s['value_area']:.0f} px^2 visible")
+        if s["value_area"] < 100 or s["hits"] < 9:
+            bad.append(f"slider {s['name']}: value box ({s['value_area']:.0f} px^2) visible at {s['hits']} of 9 "
+                       f"points (covered or clipped by {s['by']})")
         if s["track"] < MIN_TRACK_PX - 10:
             bad.append(f"slider {s['name']}: track {s['track']:.0f} px < 200")
     boxes = geo["boxes"]

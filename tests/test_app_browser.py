@@ -21,7 +21,8 @@ import pytest
 import dws_nb
 from dws_nb.corner import design as D
 from app_harness import (FLOOR_RGB, LAB_SIZES, ROOT, VOILA_SIZES, Watch, browser, browser_page, layout_problems,
-                         open_app, open_sections, pixel_stats, scene_colour_counts, server_process, set_slider,
+                         open_app, open_sections, pixel_stats, playwright_session, scene_colour_counts, server_process,
+                         set_slider,
                          voila_server, wait_for_pool)
 
 pytestmark = pytest.mark.browser
@@ -46,8 +47,14 @@ def server():
 
 
 @pytest.fixture(scope="module")
-def context():
-    with browser(1440, 900) as ctx:
+def pw():
+    with playwright_session() as p:
+        yield p
+
+
+@pytest.fixture(scope="module")
+def context(pw):
+    with browser(1440, 900, pw=pw) as ctx:
         yield ctx
 
 
@@ -194,9 +201,15 @@ def _check_sizes(page, scope, label, sizes=VOILA_SIZES, where="voila"):
     return problems
 
 
+def _upload(page, scope, name, payload: bytes):
+    """Upload a file as a user does: the button opens the file chooser."""
+    with page.expect_file_chooser() as chooser:
+        page.locator(f"{scope} .dws-upload").first.click()
+    chooser.value.set_files(files=[{"name": name, "mimeType": "application/json", "buffer": payload}])
+
+
 def _reject_an_upload(page, scope=HP_SCOPE):
-    page.locator(f"{scope} .dws-upload input[type=file]").set_input_files(
-        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": BAD_UPLOAD}])
+    _upload(page, scope, "broken.json", BAD_UPLOAD)
     _wait_text(page, f"{scope} .dws-status", "was not loaded")
     page.locator(f"{scope} .dws-status summary").click()  # the full list, on demand
 
@@ -315,10 +328,9 @@ def test_hardpoint_mode_in_the_browser(app):
     page.screenshot(path=str(ARTIFACTS / "hardpoints_overlays_pinned.png"))
     # a good upload: the selector shows its name
     data = D.design_json(dws_nb.load_preset("fs_front")).replace('"name": "', '"name": "my car ', 1)
-    page.locator(f"{HP_SCOPE} .dws-upload input[type=file]").set_input_files(
-        files=[{"name": "car.json", "mimeType": "application/json", "buffer": data.encode()}])
+    _upload(page, HP_SCOPE, "car.json", data.encode())
     _wait_text(page, status, "Loaded car.json")
-    selected = page.locator(f"{HP_SCOPE} .dws-preset select").evaluate("s => s.options[s.selectedIndex].text")
+    selected = page.locator(f"{HP_SCOPE} .dws-preset select").evaluate("s => s.options[s.selectedIndex].text").replace("\xa0", " ")
     assert selected.startswith("my car") and selected.endswith("(uploaded)")
     # play the travel to its end
     play = f"{HP_SCOPE} .dws-play-travel_mm"
@@ -352,7 +364,7 @@ GRID_WITH_ROTATION = """{"cells": [{"cell_type": "code", "execution_count": null
  "nbformat": 4, "nbformat_minor": 5}"""
 
 
-def test_the_watch_catches_a_kernel_error_and_an_outside_request(tmp_path):
+def test_the_watch_catches_a_kernel_error_and_an_outside_request(tmp_path, pw):
     """The old scene's bug (a GridHelper with an Euler rotation: pythreejs issue 413) makes the
     kernel answer the page with a TraitError, and Voila's stock page asks a CDN for its
     icon font: the watch sees both, so its empty lists above mean something."""
@@ -360,7 +372,7 @@ def test_the_watch_catches_a_kernel_error_and_an_outside_request(tmp_path):
     nb.write_text(GRID_WITH_ROTATION)
     command = lambda port: [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={port}",  # noqa: E731
                             "--Voila.ip=127.0.0.1"]
-    with server_process(command, tmp_path, tmp_path / "voila.log") as port, browser_page(800, 600) as (page, watch):
+    with server_process(command, tmp_path, tmp_path / "voila.log") as port, browser_page(800, 600, pw=pw) as (page, watch):
         page.goto(f"http://127.0.0.1:{port}/", wait_until="domcontentloaded", timeout=60_000)
         page.wait_for_selector("canvas", timeout=60_000)
         deadline = time.monotonic() + 20
@@ -370,9 +382,9 @@ def test_the_watch_catches_a_kernel_error_and_an_outside_request(tmp_path):
     assert any("cdn.jsdelivr.net" in u for u in watch.outside), watch.outside
 
 
-def test_a_blank_canvas_fails_the_pixel_check(server):
+def test_a_blank_canvas_fails_the_pixel_check(server, pw):
     """The colour check can fail: with WebGL off nothing of the linkage is drawn."""
-    with browser_page(1280, 800, flags=("--disable-webgl", "--disable-3d-apis")) as (page, _):
+    with browser_page(1280, 800, flags=("--disable-webgl", "--disable-3d-apis"), pw=pw) as (page, _):
         page.goto(server[0], wait_until="domcontentloaded")
         page.wait_for_selector(".dws-status", timeout=60_000)
         page.wait_for_timeout(1500)
@@ -389,17 +401,16 @@ def _kernels(pid: int) -> int:
     return sum("ipykernel_launcher" in " ".join(c.cmdline()) for c in psutil.Process(pid).children(recursive=True))
 
 
-def test_kernels_of_closed_pages_are_culled(tmp_path):
+def test_kernels_of_closed_pages_are_culled(tmp_path, context):
     with voila_server(log_path=tmp_path / "voila.log", extra=("--cull-idle=3",)) as (url, log):
         import app_harness  # noqa: PLC0415
 
         pid = app_harness.server_process.last.pid
         wait_for_pool(log)
-        with browser(1024, 768) as ctx:
-            for _ in range(3):
-                page = ctx.new_page()
-                open_app(page, url)
-                page.close()
+        for _ in range(3):
+            page = context.new_page()
+            open_app(page, url)
+            page.close()
         opened = _kernels(pid)
         deadline = time.monotonic() + 40
         while _kernels(pid) > 1 and time.monotonic() < deadline:
@@ -428,10 +439,10 @@ def _jupyterlab():
         shutil.rmtree(work, ignore_errors=True)
 
 
-def test_the_app_fits_a_jupyterlab_cell_without_errors():
+def test_the_app_fits_a_jupyterlab_cell_without_errors(pw):
     ARTIFACTS.mkdir(exist_ok=True)
     scope = ".jp-OutputArea"
-    with _jupyterlab() as url, browser_page(*LAB_SIZES[0]) as (page, watch):
+    with _jupyterlab() as url, browser_page(*LAB_SIZES[0], pw=pw) as (page, watch):
         page.goto(url, wait_until="domcontentloaded", timeout=90_000)
         page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=90_000)
         deadline = time.monotonic() + 90
@@ -442,6 +453,8 @@ def test_the_app_fits_a_jupyterlab_cell_without_errors():
                 page.wait_for_selector(".dws-scene canvas", timeout=20_000)
         page.wait_for_function("window.__dwsDraws > 0", timeout=60_000)
         page.wait_for_timeout(1000)
+        with contextlib.suppress(Exception):  # Lab's "get notified about news?" toast covers the page
+            page.locator(".jp-toast-button", has_text="No").click(timeout=2000)
         colours = scene_colour_counts(page)
         assert colours["red"] > 100 and colours["purple"] > 100, colours
         paper, hp = f"{scope} {PAPER_SCOPE}", f"{scope} {HP_SCOPE}"
