@@ -145,14 +145,18 @@ def _value_of(readout_html, key):
     return m.group(1)
 
 
+from dws_nb.ui.numfmt import fmt  # noqa: E402
+
+
 def test_hardpoint_mode_shows_the_metrics_of_the_pose(hp):
     for cls in ("dws-slider-travel_mm", "dws-slider-rack_mm"):
         assert cls in (hp.travel._dom_classes + hp.rack._dom_classes)
     hp.travel.value = 20.0
     hp.rack.value = 5.0
     met = M.compute(solver.solve(hp.design, 20.0, 5.0))
-    assert _value_of(hp.readout.value, "camber_deg") == f"{float(met['camber_deg']):.4g}"
-    assert _value_of(hp.readout.value, "toe_deg") == f"{float(met['toe_deg']):.4g}"
+    assert _value_of(hp.readout.value, "camber_deg") == f"{float(met['camber_deg']):.3f}"
+    assert _value_of(hp.readout.value, "toe_deg") == f"{float(met['toe_deg']):.3f}"
+    assert _value_of(hp.readout.value, "scrub_radius_mm") == f"{float(met['scrub_radius_mm']):.2f}"
     assert M.HELP["camber_deg"] in hp.readout.value  # sign rule as the row's tooltip
     pose = solver.solve(hp.design, 20.0, 5.0)
     k = HARDPOINTS.joint_index["tie_outer"]
@@ -231,3 +235,261 @@ def test_paper_readout_shows_the_steering_axis(app):
     from dws_nb.corner.from_paper import steering_axis_from_paper
     kpi = float(steering_axis_from_paper(dws_nb.solve_paper())["kpi_deg"])
     assert f"kpi_deg {kpi:.3f}" in app.readout.value
+
+
+# ---- numbers a student can read ------------------------------------------------------
+
+def test_fixed_decimals_per_unit_and_no_negative_zero():
+    assert fmt(-6.362e-15, "deg") == "0.000" and fmt(7.105e-15, "mm") == "0.00"
+    assert fmt(-0.0004, "deg") == "0.000" and fmt(-0.0006, "deg") == "-0.001"
+    assert fmt(1.23456789, "units") == "1.2346" and fmt(2.5, "mm") == "2.50"
+    assert fmt(float("nan"), "deg") == "—" and fmt(float("inf"), "mm") == "—"
+    with pytest.raises(ValueError, match="unit must be one of"):
+        fmt(1.0, "furlong")
+
+
+def test_no_number_in_a_readout_shows_noise_or_negative_zero(app, hp):
+    for text in (app.readout.value, hp.readout.value):
+        numbers = re.findall(r">(-?\d+\.\d+)<", text)
+        assert numbers and not [n for n in numbers if re.fullmatch(r"-0\.0+", n)]
+        assert not re.search(r"\de[-+]\d", re.sub(r"residual[^<]*<b[^>]*>[^<]*", "", text))  # no 1e-15 (but the residual)
+    assert "wheelbase_change_mm</td><td style='text-align:right'>0.00<" in hp.readout.value
+
+
+# ---- controls --------------------------------------------------------------------------
+
+from dws_nb.ui import controls as C  # noqa: E402
+
+
+def test_every_slider_row_keeps_a_200px_track_and_a_reset(app):
+    assert C.SLIDER_MIN_PX - C.LABEL_PX - C.VALUE_BOX_PX >= 200
+    for p in paper.PARAMETERS:
+        s = app.sliders[p.name]
+        assert s.layout.min_width == f"{C.SLIDER_MIN_PX}px" and s.readout and s.layout.width == "auto"
+    s = app.sliders["xUCAout"]
+    s.value = 2.5
+    row = next(r for sec in app.sections for r in sec.body.children if getattr(r, "children", ())[:1] == (s,))
+    row.children[1].click()  # its own reset
+    assert s.value == 2.0 and app.params() == dict(paper.BASELINE)
+    assert f".dws-slider-beta .noUi-target" in C.baseline_ticks_css(app.sliders, dict(paper.BASELINE))
+
+
+def test_sections_open_together(app):
+    for sec in app.sections:
+        sec.header.value = True
+    assert all(sec.body.layout.display == "flex" for sec in app.sections)
+    app.sections[2].header.value = False
+    assert app.sections[2].body.layout.display == "none" and app.sections[3].body.layout.display == "flex"
+
+
+def test_play_steps_the_slider_and_follows_a_move(app):
+    play, beta = app.play.play, app.sliders["beta"]
+    play.value = C.PLAY_FRAMES
+    assert beta.value == pytest.approx(beta.max) and app.params()["beta"] == pytest.approx(3.14)
+    play.value = 0
+    assert beta.value == pytest.approx(beta.min)
+    beta.value = 0.0
+    assert play.value == round(C.PLAY_FRAMES * (0.0 - beta.min) / (beta.max - beta.min))
+    app.play.speed.value = 4.0
+    assert play.interval == round(C.PLAY_INTERVAL_MS / 4) and play.show_repeat and not play.repeat
+    assert "dws-play-beta" in app.play.widget._dom_classes
+
+
+def test_a_value_echoed_with_float_noise_is_no_change(app):
+    before = app.result
+    app.sliders["beta"].value = -0.4 + 1e-13
+    assert app.result is before  # not solved again, so the message stays the neutral rule's
+    assert "neutral" in app.status.value and "previous" not in app.status.value
+
+
+def test_a_long_message_wraps_and_a_list_is_shown_on_demand():
+    html_ = C.status_html("error", "x" * 500, ["a: missing", "b: bad"])
+    assert "white-space:normal" in html_ and "<details" in html_ and "show all 2" in html_
+    assert "<li>a: missing</li>" in html_ and "<details" not in C.status_html("ok", "fine")
+
+
+# ---- scene: a floor, a tyre, overlays, ghost, camera fit -------------------------------------
+
+import pythreejs as three  # noqa: E402
+
+from dws_nb.ui.scene_geometry import PATCH_LENGTH_FRACTION, TYRE_WIDTH_FRACTION, tyre_segments  # noqa: E402
+
+
+def _objects(obj):
+    yield obj
+    for c in getattr(obj, "children", ()):
+        yield from _objects(c)
+
+
+@pytest.mark.parametrize("mode", ["paper", "hardpoint"])
+def test_no_object_sets_an_euler_rotation_and_the_floor_lies_flat(app, hp, mode):
+    scene = app.scene if mode == "paper" else hp.scene
+    objects = list(_objects(scene.scene))
+    assert not [o for o in objects if isinstance(o, three.GridHelper)]
+    assert all(tuple(o.rotation) == (0.0, 0.0, 0.0, "XYZ") for o in objects if hasattr(o, "rotation"))
+    floor = np.asarray(scene._floor_pos.array, float)
+    z = (scene.ground_z - scene.center[2]) * scene.layout.scale
+    assert floor[:, 2] == pytest.approx(z, abs=1e-5)  # every floor line in the ground plane
+    joints = np.asarray(scene._joint_pos.array, float)
+    assert joints[:, 2].min() >= z - 1e-5  # and under the linkage
+    assert np.ptp(floor[:, 0]) > np.ptp(joints[:, 0]) and np.ptp(floor[:, 1]) > np.ptp(joints[:, 1])
+
+
+def test_the_tyre_has_its_radius_width_and_contact_patch():
+    centre, axis, r = np.array([10.0, 700.0, 260.0]), np.array([0.0, 1.0, 0.0]), 260.0
+    segs = tyre_segments(centre, axis, r, np.array([10.0, 700.0, 0.0]))
+    ends = segs[:-4].reshape(-1, 3)  # the tyre without its contact patch
+    lateral = (ends - centre) @ axis
+    radial = np.linalg.norm((ends - centre) - np.outer(lateral, axis), axis=1)
+    assert radial.max() == pytest.approx(r) and np.ptp(lateral) == pytest.approx(TYRE_WIDTH_FRACTION * r)
+    patch = segs[-4:].reshape(-1, 3)
+    assert patch[:, 2] == pytest.approx(0.0) and np.ptp(patch[:, 0]) == pytest.approx(PATCH_LENGTH_FRACTION * r)
+
+
+def test_overlays_show_the_steering_axis_instant_and_roll_centres(hp):
+    hp.toggles["axis"].value = hp.toggles["ic"].value = hp.toggles["rc"].value = True
+    hp.travel.value = 10.0
+    pose = solver.solve(hp.design, 10.0, 0.0)
+    met = M.compute(pose)
+    axis = hp.scene.overlays["axis"]
+    start, end = axis.segments[0]
+    assert start[2] == pytest.approx(hp.scene.ground_z)  # from the ground ...
+    k = pose.points["uca_outer"] - pose.points["lca_outer"]
+    assert np.cross(end - start, k) == pytest.approx(np.zeros(3), abs=1e-6)  # ... along L -> U
+    fvic, svic = hp.scene.overlays["ic"].points
+    assert fvic[1:] == pytest.approx([float(met["fvic_y_mm"]), float(met["fvic_z_mm"])])
+    assert svic[[0, 2]] == pytest.approx([float(met["svic_x_mm"]), float(met["svic_z_mm"])])
+    rc = hp.scene.overlays["rc"].points[0]
+    assert rc[1] == 0.0 and rc[2] - hp.scene.ground_z == pytest.approx(float(met["roll_center_z_mm"]))
+    assert hp.scene.overlays["rc"].lines.visible and hp.scene.overlays["ic"].dots.visible
+    sent = np.asarray(hp.scene.overlays["rc"]._pos.array, float)[0] / HARDPOINTS.scale + hp.scene.center
+    assert sent == pytest.approx(rc, abs=1e-2)
+
+
+def _in_view(scene, points) -> bool:
+    """All ``points`` (model units) inside the camera's field of view."""
+    x, y, z, w = scene.camera.quaternion
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    cam = (np.asarray(points, float) - scene.center) * scene.layout.scale - np.array(scene.camera.position)
+    local = cam @ R  # camera frame: looks down -z
+    t = np.tan(np.radians(scene.camera.fov) / 2)
+    depth = -local[:, 2]
+    return bool(np.all(depth > 0) and np.all(np.abs(local[:, 1]) < t * depth)
+                and np.all(np.abs(local[:, 0]) < t * scene.camera.aspect * depth))
+
+
+def test_the_camera_is_fitted_again_when_the_design_changes(hp):
+    hp.preset.value = "car_sla_front"
+    pose = solver.solve(hp.design)
+    assert hp.design.name == D.load_preset("car_sla_front").name
+    for view in ("3D", "front", "side", "top"):
+        hp.view_buttons.value = view
+        assert _in_view(hp.scene, [pose.points[n] for n, _ in HARDPOINTS.joints]), view
+    drawn = np.asarray(hp.scene._joint_pos.array, float) / HARDPOINTS.scale + hp.scene.center
+    assert drawn == pytest.approx(np.array([pose.points[n] for n, _ in HARDPOINTS.joints]), abs=1e-2)
+
+
+def test_pin_keeps_a_ghost_and_dashed_curves_in_both_tabs(app, hp):
+    app.pin_button.value = True
+    ghost = np.asarray(app.scene.ghost.positions).copy()
+    assert app.scene.ghost_mesh.visible and np.array_equal(ghost, np.asarray(app.scene.links.positions))
+    assert app.reference.visible and app.reference.line_style == "dashed"
+    assert np.array_equal(np.asarray(app.reference.y), np.asarray(app.curves.y), equal_nan=True)
+    app.sliders["xUCAout"].value = 2.3
+    assert np.array_equal(np.asarray(app.scene.ghost.positions), ghost)  # the reference stays
+    assert not np.array_equal(np.asarray(app.reference.y), np.asarray(app.curves.y), equal_nan=True)
+    app.pin_button.value = False
+    assert not app.scene.ghost_mesh.visible and not app.reference.visible
+    hp.pin_button.value = True
+    pinned = np.asarray(hp.ref_travel[0].y).copy()
+    hp.rack.value = 10.0
+    assert hp.scene.ghost_mesh.visible and np.array_equal(np.asarray(hp.ref_travel[0].y), pinned)
+    assert not np.allclose(np.asarray(hp.lines_travel[0].y), pinned)
+
+
+# ---- hardpoint tab: the selector, upload errors, panels; the explorer's modes ----------------
+
+def test_an_uploaded_design_shows_its_name_in_the_selector(hp):
+    data = D.design_to_dict(D.load_preset("car_sla_front"))
+    data["name"] = "my car"
+    hp.upload.value = _upload("car.json", json.dumps(data).encode())
+    assert hp.preset.value == "my car (uploaded)" and hp.preset.options[-1] == "my car (uploaded)"
+    hp.preset.value = "fs_front"  # back to a preset: its design
+    assert hp.design.name == D.load_preset("fs_front").name and "(uploaded)" not in hp.preset.options
+
+
+def test_upload_errors_give_a_summary_and_the_whole_list(hp):
+    hp.upload.value = _upload("broken.json", b'{"name": "x", "units": "inch"}')
+    status = hp.status.value
+    assert "broken.json was not loaded, the current design is kept: 5 problems, the first: axes: missing" in status
+    assert "show all 5" in status and "<li>units: must be &#x27;mm&#x27;" in status
+    hp.upload.value = _upload("notjson.json", b"{nope")
+    assert "notjson.json was not loaded" in hp.status.value and "<details" not in hp.status.value
+
+
+def test_a_panel_and_a_mode_plug_in():
+    e = Explorer()
+    k = e.add_mode("Axle", lambda width, height: type("Axle", (), {"widget": w.HTML("axle view")})())
+    assert e.tabs.titles[k] == "Axle" and e.modes[k] is None
+    e.tabs.selected_index = k
+    assert e.tabs.children[k].value == "axle view"
+    e.tabs.selected_index = 1
+    assert e.hardpoint.add_panel("Sensitivity", w.HTML("tornado")) == 1
+    assert e.hardpoint.panels.titles == ("Curves", "Sensitivity")
+
+
+import ipywidgets as w  # noqa: E402
+
+
+# ---- serving -------------------------------------------------------------------------------
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from dws_nb import cli  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_notebook_has_one_source_inside_the_package():
+    shipped = cli.explorer_notebook()
+    assert shipped == cli.UI_DIR / "app" / "DWS_Explorer.ipynb"
+    assert (ROOT / "notebooks" / "DWS_Explorer.ipynb").resolve() == shipped.resolve()  # the repo's is a link
+    assert not [p for p in shipped.parent.iterdir() if p.suffix == ".py"]  # the kernel's cwd shadows no module
+    with pytest.raises(cli.UsageError, match="not found"):
+        cli.explorer_notebook("/nowhere.ipynb")
+
+
+def test_serve_preheats_culls_and_uses_the_offline_template():
+    args = cli._parser().parse_args(["serve", "--port", "9999", "--cull-idle", "30"])
+    cmd, env = cli.serve_command(cli.explorer_notebook(), args)
+    assert "--VoilaConfiguration.preheat_kernel=True" in cmd and "--template=dws" in cmd
+    assert '--VoilaKernelManager.kernel_pools_config={"default": {"pool_size": 1}}' in cmd
+    assert "--MappingKernelManager.cull_idle_timeout=30" in cmd and "--MappingKernelManager.cull_connected=False" in cmd
+    template = Path(env["JUPYTER_PATH"].split(":")[0]) / "voila" / "templates" / "dws" / "index.html.j2"
+    assert template.is_file() and "https://" not in template.read_text()  # links nothing outside
+    for bad in (["--pool-size", "-1"], ["--cull-idle", "0"]):
+        with pytest.raises(cli.UsageError):
+            cli.serve_command(cli.explorer_notebook(), cli._parser().parse_args(["serve", *bad]))
+    assert cli.main(["serve", "--notebook", "/nowhere.ipynb"]) == 2
+
+
+def test_the_wheel_ships_the_notebook_and_template(tmp_path):
+    """``pip install dws_nb[app]`` then ``dws-nb serve`` outside the repository: the wheel
+    holds the notebook and the page template, and the installed cli finds them."""
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT), "-w", str(tmp_path)],
+                   check=True, capture_output=True, timeout=300)
+    wheel = next(tmp_path.glob("dws_nb-*.whl"))
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
+                   check=True, capture_output=True, timeout=300)
+    code = ("from dws_nb import cli; a = cli._parser().parse_args(['serve']); nb = cli.explorer_notebook(); "
+            "cmd, env = cli.serve_command(nb, a); print(nb); print(env['JUPYTER_PATH'].split(':')[0])")
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True,
+                         env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"}).stdout.split()
+    nb, jupyter = Path(out[0]), Path(out[1])
+    assert nb.is_relative_to(target) and nb.read_bytes() == (ROOT / "notebooks" / "DWS_Explorer.ipynb").read_bytes()
+    assert (jupyter / "voila" / "templates" / "dws" / "index.html.j2").is_file() and jupyter.is_relative_to(target)
