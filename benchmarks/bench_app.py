@@ -1,71 +1,187 @@
-"""Latency of the app in headless Chromium against Voila: prints figures, asserts nothing.
+"""Latency of the app in headless Chromium against ``dws-nb serve``: prints figures next to
+their targets, asserts nothing.
 
-    python benchmarks/bench_app.py [--steps 30]
+    python benchmarks/bench_app.py [--steps 30] [--soak 1000]
 
-slider change -> readout updated (a MutationObserver on the readout) and -> canvas redrawn
-(the first WebGL draw call after the change), p50/p95 over the steps; page load to a drawn
-linkage, cold (first page on a fresh server) and warm (pre-heated kernel).
+- page load to a drawn linkage through ``dws-nb serve``: cold (the first page of a fresh
+  browser profile on a fresh server, its kernel pre-heated by the pool) and warm (a second
+  page, browser cache filled);
+- paper tab: a value typed into a slider box -> readout updated (a MutationObserver on the
+  readout) and -> canvas redrawn (the first WebGL draw call after the Enter key), p50/p95;
+- hardpoint tab: travel or rack -> outputs table updated and -> curves redrawn (both charts'
+  SVG changed: the other chart is recomputed, this one's marker moves), p50/p95;
+- a drag of the beta slider (60 mouse moves): from the release to the last readout change,
+  and whether the final state equals a fresh solve;
+- a random soak (keyboard steps on random sliders): whether the page answers after it and
+  shows a fresh solve's numbers.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from app_harness import browser_page, open_app, voila_server  # noqa: E402
+from app_harness import browser, open_app, open_sections, playwright_session, voila_server, wait_for_pool  # noqa: E402
 
+import dws_nb  # noqa: E402
+
+TARGETS = {"paper_readout": 40, "paper_canvas": 50, "hp_table": 60, "hp_curves": 100, "drag_settle": 150, "cold": 2.0}
+#: Arm the probes: t0 at the Enter key; the time each watched element first changes after it.
 ARM = """
-() => {
-  window.__dwsT0 = undefined; window.__dwsFirstDraw = undefined; window.__dwsReadout = undefined;
-  const readout = document.querySelector('.dws-readout');
+(sels) => {
+  window.__dwsT0 = undefined; window.__dwsFirstDraw = undefined; window.__dwsSeen = {};
   document.addEventListener('keydown', (e) => { if (e.key === 'Enter') window.__dwsT0 = performance.now(); },
                             {capture: true, once: true});
-  new MutationObserver((m, o) => {
-    if (window.__dwsT0 !== undefined) { window.__dwsReadout = performance.now(); o.disconnect(); }
-  }).observe(readout, {childList: true, subtree: true, characterData: true});
+  for (const s of sels) {
+    new MutationObserver((m, o) => {
+      if (window.__dwsT0 !== undefined) { window.__dwsSeen[s] = performance.now() - window.__dwsT0; o.disconnect(); }
+    }).observe(document.querySelector(s), {childList: true, subtree: true, characterData: true, attributes: true});
+  }
 }
 """
-DONE = "window.__dwsReadout !== undefined && window.__dwsFirstDraw !== undefined"
-TIMES = "[window.__dwsReadout - window.__dwsT0, window.__dwsFirstDraw - window.__dwsT0]"
+PAPER, HP = ".dws-mode-paper", ".dws-mode-hardpoint"
 
 
-def step(page, value: float) -> tuple[float, float]:
-    """Type a beta value into the slider's box and time readout and redraw from the Enter key."""
-    box = page.locator(".dws-slider-beta .widget-readout").first
+def _p(a, q) -> float:
+    return float(np.percentile(a, q))
+
+
+def _line(label: str, values, target: float, unit: str = "ms") -> str:
+    p50, p95 = _p(values, 50), _p(values, 95)
+    ok = "meets" if p95 <= target else "MISSES"
+    return f"{label:<34} p50 {p50:6.0f} {unit}, p95 {p95:6.0f} {unit}   (target p95 <= {target:g} {unit}: {ok})"
+
+
+def step(page, scope: str, name: str, value: float, watched: list[str], canvas: bool) -> dict[str, float]:
+    """Type ``value`` into slider ``name``'s box; ms from the Enter key to each watched change."""
+    box = page.locator(f"{scope} .dws-slider-{name} .widget-readout").first
     box.click()
     page.keyboard.press("Control+A")
     page.keyboard.type(f"{value}")
-    page.evaluate(ARM)
+    page.evaluate(ARM, watched)
     page.keyboard.press("Enter")
-    page.wait_for_function(DONE, timeout=10_000)
-    return tuple(page.evaluate(TIMES))
+    done = " && ".join(f"window.__dwsSeen[{s!r}] !== undefined" for s in watched)
+    if canvas:
+        done += " && window.__dwsFirstDraw !== undefined"
+    page.wait_for_function(done, timeout=10_000)
+    out = page.evaluate("window.__dwsSeen")
+    if canvas:
+        out["canvas"] = page.evaluate("window.__dwsFirstDraw - window.__dwsT0")
+    return out
+
+
+def _values(page) -> dict[str, float]:
+    return page.evaluate("""() => Object.fromEntries([...document.querySelectorAll('.dws-mode-paper .dws-slider')].map(
+        s => [[...s.classList].find(c => c.startsWith('dws-slider-')).slice(11),
+              parseFloat(s.querySelector('.widget-readout').innerText.replace('\u2212', '-'))]))""")
+
+
+def matches_fresh_solve(page) -> bool:
+    text = page.locator(f"{PAPER} .dws-readout").inner_text()
+    fresh = dws_nb.solve_paper(_values(page))
+    n = int(re.search(r"solutions in the domain: (\d+)", text).group(1))
+    if n != fresh.n_solutions:
+        return False
+    if not n:
+        return True
+    shown = {k: float(re.search(rf"{k}\s+(-?[\d.]+)", text).group(1)) for k in dws_nb.paper.UNKNOWNS}
+    return any(all(abs(shown[k] - a.unknowns[k]) < 2e-6 for k in shown) for a in fresh.solutions)
+
+
+def settle_ms(page, quiet_ms: float = 1000.0) -> float:
+    """ms from now (the release) to the readout's last change, once it is quiet for ``quiet_ms``."""
+    page.evaluate("""() => { window.__dwsRelease = performance.now(); window.__dwsLast = window.__dwsRelease;
+      new MutationObserver(() => { window.__dwsLast = performance.now(); }).observe(
+        document.querySelector('.dws-mode-paper .dws-readout'),
+        {childList: true, subtree: true, characterData: true}); }""")
+    while True:
+        page.wait_for_timeout(100)
+        quiet = page.evaluate("performance.now() - window.__dwsLast")
+        if quiet > quiet_ms:
+            return page.evaluate("window.__dwsLast - window.__dwsRelease")
+
+
+def drag(page) -> tuple[float, bool]:
+    handle = page.locator(f"{PAPER} .dws-slider-beta .noUi-handle").first
+    handle.scroll_into_view_if_needed()
+    b = handle.bounding_box()
+    x, y = b["x"] + b["width"] / 2, b["y"] + b["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(60):
+        page.mouse.move(x + 30 * np.sin(k / 8) - k, y)
+    page.mouse.up()
+    ms = settle_ms(page)
+    return ms, matches_fresh_solve(page)
+
+
+def soak(page, moves: int) -> tuple[float, bool]:
+    open_sections(page, PAPER)
+    handles = page.locator(f"{PAPER} .dws-slider .noUi-handle")
+    rng = np.random.default_rng(1)
+    keys = ("ArrowLeft", "ArrowRight", "PageUp", "PageDown")
+    t0 = time.perf_counter()
+    for _ in range(moves):
+        handles.nth(int(rng.integers(handles.count()))).focus()
+        page.keyboard.press(keys[int(rng.integers(4))])
+    settle_ms(page)
+    return time.perf_counter() - t0, matches_fresh_solve(page)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=30)
+    ap.add_argument("--soak", type=int, default=1000)
     args = ap.parse_args()
-    with voila_server() as (url, _):
-        with browser_page() as (page, _):
+    with voila_server() as (url, log), playwright_session() as pw:
+        wait_for_pool(log)
+        time.sleep(3)  # the pool's kernel has run the notebook
+        with browser(1440, 900, pw=pw) as ctx:
+            page = ctx.pages[0] if ctx.pages else ctx.new_page()
             cold = open_app(page, url)
             page.wait_for_timeout(1000)
-            values = np.linspace(-0.7, 0.1, args.steps)  # every step a new value (else nothing changes)
-            readout, canvas = [], []
-            for v in values:
-                r, c = step(page, round(float(v), 3))
-                readout.append(r)
-                canvas.append(c)
-                page.wait_for_timeout(50)
-        with browser_page() as (page, _):
+            paper = [step(page, PAPER, "beta", round(float(v), 3), [f"{PAPER} .dws-readout"], True)
+                     for v in np.linspace(-0.7, 0.1, args.steps)]
+            page.locator(".lm-TabBar-tabLabel", has_text="Hardpoints (mm)").first.click()
+            page.wait_for_selector(f"{HP} .dws-scene canvas", timeout=60_000)
+            page.wait_for_timeout(1000)
+            watched = [f"{HP} .dws-readout", f"{HP} .dws-curves-travel", f"{HP} .dws-curves-rack"]
+            hp = [step(page, HP, name, round(float(v), 1), watched, False)
+                  for name, values in (("travel_mm", np.linspace(-40, 40, args.steps)),
+                                       ("rack_mm", np.linspace(-20, 20, args.steps))) for v in values]
+            page.locator(".lm-TabBar-tabLabel", has_text="Paper model").first.click()
+            page.wait_for_timeout(500)
+            drags = [drag(page) for _ in range(3)]
+            soak_s, soak_ok = soak(page, args.soak)
+            t0 = time.perf_counter()
+            answer = step(page, PAPER, "beta", -0.25, [f"{PAPER} .dws-readout"], False)[f"{PAPER} .dws-readout"]
+            responsive = time.perf_counter() - t0
+        wait_for_pool(log)
+        time.sleep(2)
+        with browser(1440, 900, pw=pw) as ctx:
+            page = ctx.pages[0] if ctx.pages else ctx.new_page()
+            open_app(page, url)  # fills the cache
+            page.wait_for_timeout(3000)  # the pool is filled again
             warm = open_app(page, url)
-    p = lambda a, q: float(np.percentile(a, q))  # noqa: E731
-    print(f"slider -> readout updated: p50 {p(readout, 50):.0f} ms, p95 {p(readout, 95):.0f} ms ({args.steps} steps)")
-    print(f"slider -> canvas redrawn:  p50 {p(canvas, 50):.0f} ms, p95 {p(canvas, 95):.0f} ms")
-    print(f"page load to a drawn linkage: cold {cold:.2f} s, warm (pre-heated kernel) {warm:.2f} s")
+    print(_line("paper: slider -> readout", [s[f"{PAPER} .dws-readout"] for s in paper], TARGETS["paper_readout"]))
+    print(_line("paper: slider -> canvas redrawn", [s["canvas"] for s in paper], TARGETS["paper_canvas"]))
+    print(_line("hardpoints: travel/rack -> table", [s[f"{HP} .dws-readout"] for s in hp], TARGETS["hp_table"]))
+    print(_line("hardpoints: travel/rack -> curves", [max(s[f"{HP} .dws-curves-travel"], s[f"{HP} .dws-curves-rack"])
+                                                      for s in hp], TARGETS["hp_curves"]))
+    for k, (ms, ok) in enumerate(drags):
+        print(f"drag {k + 1} (60 mouse moves): settles {ms:4.0f} ms after release (target <= "
+              f"{TARGETS['drag_settle']} ms: {'meets' if ms <= TARGETS['drag_settle'] else 'MISSES'}), "
+              f"final state {'equals' if ok else 'DIFFERS FROM'} a fresh solve")
+    print(f"soak of {args.soak} random moves: {soak_s:.1f} s, then {'equals' if soak_ok else 'DIFFERS FROM'} a fresh "
+          f"solve; the next change answered in {answer:.0f} ms ({responsive:.2f} s with typing)")
+    print(f"page load to a drawn linkage via dws-nb serve: cold {cold:.2f} s (target <= {TARGETS['cold']:g} s: "
+          f"{'meets' if cold <= TARGETS['cold'] else 'MISSES'}), warm {warm:.2f} s")
 
 
 if __name__ == "__main__":

@@ -204,7 +204,8 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--host", default="127.0.0.1")
     v.add_argument("--notebook", default=None, help="the explorer notebook (default: the one shipped in dws_nb)")
     v.add_argument("--pool-size", type=int, default=SERVE_POOL_SIZE,
-                   help=f"kernels kept pre-heated (the app already built) for the next pages; default {SERVE_POOL_SIZE}")
+                   help="kernels kept pre-heated (the app already built) for the next pages; "
+                        f"default {SERVE_POOL_SIZE}")
     v.add_argument("--cull-idle", type=float, default=SERVE_CULL_IDLE_S, metavar="SECONDS",
                    help="shut down the kernel of a closed page after this many idle seconds; "
                         f"default {SERVE_CULL_IDLE_S:g}")

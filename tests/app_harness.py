@@ -217,7 +217,8 @@ def pixel_stats(page, selector: str, colours: dict[str, tuple[int, int, int]], t
           for (const [k, v] of Object.entries(out)) {
             const rows = [...v.rows].sort((a, b) => a - b);
             res[k] = {count: v.count, rows: rows.length / c.height,
-                      top: rows.length ? rows[0] / c.height : null, bottom: rows.length ? rows[rows.length - 1] / c.height : null};
+                      top: rows.length ? rows[0] / c.height : null,
+                      bottom: rows.length ? rows[rows.length - 1] / c.height : null};
           }
           return res;
         }""", [__import__("base64").b64encode(png).decode(), colours, tol])
@@ -288,7 +289,9 @@ LAYOUT_PROBE = """
   for (const sel of ['.dws-controls', '.dws-scene', '.dws-readout', '.dws-curves']) {
     for (const el of root.querySelectorAll(sel)) {
       const r = el.getBoundingClientRect();
-      if (r.width * r.height > 0) boxes.push({sel, l: r.left + scrollX, t: r.top + scrollY, r: r.right + scrollX, b: r.bottom + scrollY});
+      if (r.width * r.height > 0) {
+        boxes.push({sel, l: r.left + scrollX, t: r.top + scrollY, r: r.right + scrollX, b: r.bottom + scrollY});
+      }
     }
   }
   return {sliders, boxes};

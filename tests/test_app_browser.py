@@ -144,7 +144,8 @@ def test_app_draws_the_linkage_and_follows_the_sliders(app):
     readout = f"{PAPER_SCOPE} .dws-readout"
     assert "solutions in the domain: 1" in _text(page, readout) and "0.015781" in _text(page, readout)
     # a fresh page says what the neutral rule picked, not "closest to the previous solution"
-    assert "neutral" in _text(page, f"{PAPER_SCOPE} .dws-status") and "previous" not in _text(page, f"{PAPER_SCOPE} .dws-status")
+    first = _text(page, f"{PAPER_SCOPE} .dws-status")
+    assert "neutral" in first and "previous" not in first
     draws = page.evaluate("window.__dwsDraws")
     set_slider(page, "beta", -0.2, PAPER_SCOPE)
     _wait_text(page, readout, "0.202716")  # beta_cuc at beta = -0.2 (the solver's value)
@@ -330,7 +331,8 @@ def test_hardpoint_mode_in_the_browser(app):
     data = D.design_json(dws_nb.load_preset("fs_front")).replace('"name": "', '"name": "my car ', 1)
     _upload(page, HP_SCOPE, "car.json", data.encode())
     _wait_text(page, status, "Loaded car.json")
-    selected = page.locator(f"{HP_SCOPE} .dws-preset select").evaluate("s => s.options[s.selectedIndex].text").replace("\xa0", " ")
+    selector = page.locator(f"{HP_SCOPE} .dws-preset select")
+    selected = selector.evaluate("s => s.options[s.selectedIndex].text").replace("\xa0", " ")
     assert selected.startswith("my car") and selected.endswith("(uploaded)")
     # play the travel to its end
     play = f"{HP_SCOPE} .dws-play-travel_mm"
@@ -372,7 +374,8 @@ def test_the_watch_catches_a_kernel_error_and_an_outside_request(tmp_path, pw):
     nb.write_text(GRID_WITH_ROTATION)
     command = lambda port: [sys.executable, "-m", "voila", str(nb), "--no-browser", f"--port={port}",  # noqa: E731
                             "--Voila.ip=127.0.0.1"]
-    with server_process(command, tmp_path, tmp_path / "voila.log") as port, browser_page(800, 600, pw=pw) as (page, watch):
+    with (server_process(command, tmp_path, tmp_path / "voila.log") as port,
+          browser_page(800, 600, pw=pw) as (page, watch)):
         page.goto(f"http://127.0.0.1:{port}/", wait_until="domcontentloaded", timeout=60_000)
         page.wait_for_selector("canvas", timeout=60_000)
         deadline = time.monotonic() + 20

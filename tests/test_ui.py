@@ -252,7 +252,8 @@ def test_no_number_in_a_readout_shows_noise_or_negative_zero(app, hp):
     for text in (app.readout.value, hp.readout.value):
         numbers = re.findall(r">(-?\d+\.\d+)<", text)
         assert numbers and not [n for n in numbers if re.fullmatch(r"-0\.0+", n)]
-        assert not re.search(r"\de[-+]\d", re.sub(r"residual[^<]*<b[^>]*>[^<]*", "", text))  # no 1e-15 (but the residual)
+        no_residual = re.sub(r"residual[^<]*<b[^>]*>[^<]*", "", text)  # the residual is in e-notation on purpose
+        assert not re.search(r"\de[-+]\d", no_residual)  # no 1e-15 anywhere else
     assert "wheelbase_change_mm</td><td style='text-align:right'>0.00<" in hp.readout.value
 
 
@@ -271,7 +272,7 @@ def test_every_slider_row_keeps_a_200px_track_and_a_reset(app):
     row = next(r for sec in app.sections for r in sec.body.children if getattr(r, "children", ())[:1] == (s,))
     row.children[1].click()  # its own reset
     assert s.value == 2.0 and app.params() == dict(paper.BASELINE)
-    assert f".dws-slider-beta .noUi-target" in C.baseline_ticks_css(app.sliders, dict(paper.BASELINE))
+    assert ".dws-slider-beta .noUi-target" in C.baseline_ticks_css(app.sliders, dict(paper.BASELINE))
 
 
 def test_sections_open_together(app):

@@ -51,41 +51,56 @@ def slider_value(p: paper.Parameter, value: float) -> float:
     return round(round(value / step) * step, 10)
 
 
+class Looks:
+    """Layout and style models shared by every slider row of a panel: one model each
+    instead of one per widget, so a page has fewer widget models to create at load."""
+
+    def __init__(self):
+        self.slider = w.Layout(width="auto", flex="1 1 auto", min_width=f"{SLIDER_MIN_PX}px")
+        self.slider_style = w.SliderStyle(description_width=f"{LABEL_PX}px")
+        self.button = w.Layout(width="32px", min_width="32px", padding="0")
+        self.button_style = w.ButtonStyle()
+        self.row = w.Layout(width="100%", align_items="center")
+
+
 def slider(name: str, label: str, value: float, low: float, high: float, step: float, fmt: str,
-           tooltip: str) -> w.FloatSlider:
+           tooltip: str, looks: Looks | None = None) -> w.FloatSlider:
     """A slider that fills its row (track >= :data:`MIN_TRACK_PX`), tagged ``dws-slider-<name>``."""
+    looks = looks or Looks()
     s = w.FloatSlider(value=value, min=low, max=high, step=step, description=label, description_allow_html=False,
-                      readout_format=fmt, continuous_update=True, tooltip=tooltip,
-                      style={"description_width": f"{LABEL_PX}px"},
-                      layout=w.Layout(width="auto", flex="1 1 auto", min_width=f"{SLIDER_MIN_PX}px"))
+                      readout_format=fmt, continuous_update=True, tooltip=tooltip, style=looks.slider_style,
+                      layout=looks.slider)
     s.add_class(f"dws-slider-{name}")
     s.add_class("dws-slider")
     return s
 
 
-def parameter_slider(p: paper.Parameter) -> w.FloatSlider:
+def parameter_slider(p: paper.Parameter, looks: Looks | None = None) -> w.FloatSlider:
     low, high = slider_limits(p)
     return slider(p.name, p.symbol, p.baseline, low, high, STEP[p.unit], SLIDER_FORMAT[p.unit],
                   f"{p.name}: {p.help} Table 2: {p.baseline:g} {p.unit} (the tick on the track), "
-                  f"range [{p.low:.3g}, {p.high:.3g}].")
+                  f"range [{p.low:.3g}, {p.high:.3g}].", looks)
 
 
-def paper_sliders() -> dict[str, w.FloatSlider]:
+def paper_sliders(looks: Looks | None = None) -> dict[str, w.FloatSlider]:
     """One slider per Table 2 parameter, keyed by the paper's name."""
-    return {p.name: parameter_slider(p) for p in paper.PARAMETERS}
+    looks = looks or Looks()
+    return {p.name: parameter_slider(p, looks) for p in paper.PARAMETERS}
 
 
-def reset_button(s: w.FloatSlider, baseline: float, what: str) -> w.Button:
+def reset_button(s: w.FloatSlider, baseline: float, what: str, looks: Looks | None = None) -> w.Button:
     """A small button that puts ``s`` back to ``baseline``."""
-    b = w.Button(description="↺", tooltip=f"Back to {what}: {baseline:g}",
-                 layout=w.Layout(width="32px", min_width="32px", padding="0"))
+    looks = looks or Looks()
+    b = w.Button(description="↺", tooltip=f"Back to {what}: {baseline:g}", layout=looks.button,
+                 style=looks.button_style)
     b.add_class("dws-reset-one")
     b.on_click(lambda _: setattr(s, "value", baseline))
     return b
 
 
-def slider_row(s: w.FloatSlider, baseline: float, what: str = "the baseline") -> w.HBox:
-    row = w.HBox([s, reset_button(s, baseline, what)], layout=w.Layout(width="100%", align_items="center"))
+def slider_row(s: w.FloatSlider, baseline: float, what: str = "the baseline", looks: Looks | None = None) -> w.HBox:
+    looks = looks or Looks()
+    row = w.HBox([s, reset_button(s, baseline, what, looks)], layout=looks.row)
     row.add_class("dws-slider-row")
     return row
 

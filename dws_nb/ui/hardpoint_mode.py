@@ -26,7 +26,7 @@ from ..corner import metrics as M
 from ..corner.result import CornerPose
 from ..corner.solve import solve
 from ..corner.sweep import sweep
-from .controls import PlayControl, slider, slider_row, status_html, status_widget
+from .controls import Looks, PlayControl, slider, slider_row, status_html, status_widget
 from .layout import legend_html, mode_layout, tagged
 from .numfmt import fmt
 from .scene import HARDPOINTS, SuspensionScene
@@ -69,6 +69,11 @@ def _download_link(text: str, filename: str, mime: str, label: str) -> str:
             f"class='dws-download' style='margin-right:14px'>{html.escape(label)}</a>")
 
 
+def _check(label: str, tooltip: str, cls: str) -> w.Checkbox:
+    return tagged(w.Checkbox(value=False, description=label, indent=False, tooltip=tooltip,
+                             layout=w.Layout(width="auto")), cls)
+
+
 def _finite_or(p, fallback) -> np.ndarray:
     p = np.asarray(p, float)
     return p if np.isfinite(p).all() else np.asarray(fallback, float)
@@ -86,10 +91,11 @@ class HardpointExplorer:
                                "selected preset as shipped", layout=w.Layout(width="auto"))
         self.upload = tagged(w.FileUpload(accept=".json", multiple=False, description="Upload design (JSON)",
                                           layout=w.Layout(width="auto")), "dws-upload")
+        looks = Looks()
         self.travel = slider("travel_mm", "travel", 0.0, *TRAVEL_RANGE_MM, 0.5, ".1f",
-                             "Wheel-centre vertical displacement from design, + = bump (mm); design: 0")
+                             "Wheel-centre vertical displacement from design, + = bump (mm); design: 0", looks)
         self.rack = slider("rack_mm", "rack", 0.0, *RACK_RANGE_MM, 0.5, ".1f",
-                           "tie_inner displacement along y from design, + = towards +y (left) (mm); design: 0")
+                           "tie_inner displacement along y from design, + = towards +y (left) (mm); design: 0", looks)
         self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
         self.point = w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint",
                                 style={"description_width": "70px"}, layout=w.Layout(width="100%"))
@@ -102,18 +108,13 @@ class HardpointExplorer:
         self.view_buttons = tagged(w.ToggleButtons(options=list(HARDPOINTS.views), value="3D",
                                                    style={"button_width": "56px"}), "dws-views")
         self.toggles = {
-            "axis": tagged(w.Checkbox(value=False, description="steering axis", indent=False, layout=w.Layout(width="auto"),
-                                      tooltip="KPI / caster line lca_outer -> uca_outer, to the ground"),
-                           "dws-show-axis"),
-            "ic": tagged(w.Checkbox(value=False, description="instant centres", indent=False, layout=w.Layout(width="auto"),
-                                    tooltip="Front- and side-view instant centres (blue) and the swing arms to "
-                                            "the contact patch; at the patch when at infinity"), "dws-show-ic"),
-            "rc": tagged(w.Checkbox(value=False, description="roll centre", indent=False, layout=w.Layout(width="auto"),
-                                    tooltip="Kinematic roll centre (magenta) on the centreline y = 0"),
-                         "dws-show-rc")}
-        self.pin_button = tagged(w.ToggleButton(value=False, description="Pin as reference", layout=w.Layout(width="auto"),
-                                                tooltip="Keep this pose drawn as a ghost and its curves dashed"),
-                                 "dws-pin")
+            "axis": _check("steering axis", "KPI / caster line lca_outer -> uca_outer, to the ground", "dws-show-axis"),
+            "ic": _check("instant centres", "Front- and side-view instant centres (blue) and the swing arms to the "
+                                            "contact patch; at the patch when at infinity", "dws-show-ic"),
+            "rc": _check("roll centre", "Kinematic roll centre (magenta) on the centreline y = 0", "dws-show-rc")}
+        self.pin_button = tagged(w.ToggleButton(value=False, description="Pin as reference",
+                                                tooltip="Keep this pose drawn as a ghost and its curves dashed",
+                                                layout=w.Layout(width="auto")), "dws-pin")
         pose = solve(self.design)
         self.scene = SuspensionScene(pose.points, HARDPOINTS, width, height, tyre=self._tyre(pose),
                                      ground_z=float(pose.contact_patch[2]))
@@ -141,8 +142,9 @@ class HardpointExplorer:
 
         self.panels = tagged(w.Tab(children=[self.curves_panel], titles=("Curves",)), "dws-panels")
         controls = [self.preset, w.HBox([self.reload, self.upload], layout=w.Layout(flex_flow="row wrap")),
-                    w.HTML("<b>Travel and steer (mm)</b>"), slider_row(self.travel, 0.0, "design"), self.plays["travel_mm"].widget,
-                    slider_row(self.rack, 0.0, "design"), self.plays["rack_mm"].widget,
+                    w.HTML("<b>Travel and steer (mm)</b>"),
+                    slider_row(self.travel, 0.0, "design", looks), self.plays["travel_mm"].widget,
+                    slider_row(self.rack, 0.0, "design", looks), self.plays["rack_mm"].widget,
                     w.HTML("<b>Move a hardpoint (mm)</b>"), self.point,
                     w.HBox(self.coords, layout=w.Layout(width="100%")), self.downloads]
         bar = w.HBox([self.view_buttons, *self.toggles.values(), self.pin_button],

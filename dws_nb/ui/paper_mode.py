@@ -17,8 +17,8 @@ import numpy as np
 
 from .. import paper
 from ..corner.from_paper import steering_axis_from_paper
-from .controls import PlayControl, baseline_ticks_css, grouped, paper_sliders, slider_row, slider_value, status_html
-from .controls import status_widget
+from .controls import (Looks, PlayControl, baseline_ticks_css, grouped, paper_sliders, slider_row, slider_value,
+                       status_html, status_widget)
 from .layout import legend_html, mode_layout, stylesheet, tagged
 from .numfmt import fmt
 from .scene import PAPER, SuspensionScene
@@ -38,8 +38,8 @@ def readout_html(result: paper.PaperSolution, shown: dict, solve_ms: float) -> s
         f"<td style='text-align:right'>{fmt(math.degrees(shown['unknowns'][n]), 'deg')}</td></tr>"
         for n in paper.UNKNOWNS)
     pts = "".join(
-        f"<tr><td>{n}</td>" + "".join(f"<td style='text-align:right'>{fmt(c, 'units')}</td>" for c in shown["points"][n])
-        + "</tr>" for n in paper.POINTS)
+        f"<tr><td>{n}</td>" + "".join(f"<td style='text-align:right'>{fmt(c, 'units')}</td>"
+                                      for c in shown["points"][n]) + "</tr>" for n in paper.POINTS)
     axis = steering_axis_from_paper(result) if result.n_solutions else {}
     axis_txt = ", ".join(f"{k} {fmt(v, 'deg')}" for k, v in axis.items()) or "—"
     res = shown["residual"]
@@ -60,16 +60,17 @@ class PaperExplorer:
     """Paper mode: sliders for Table 2, the 3D linkage, readouts, status and curves."""
 
     def __init__(self, width: int = 720, height: int = 540):
-        self.sliders = paper_sliders()
-        rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2") for p in paper.PARAMETERS}
+        looks = Looks()
+        self.sliders = paper_sliders(looks)
+        rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2", looks) for p in paper.PARAMETERS}
         self.sections = grouped(rows)
         self.play = PlayControl(self.sliders["beta"], "beta")
         self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button = tagged(w.Button(description="Reset all to Table 2",
                                             tooltip="Put every slider back to the paper's Table 2 baseline",
                                             layout=w.Layout(width="auto")), "dws-reset")
-        self.view_buttons = tagged(w.ToggleButtons(options=list(PAPER.views), value="3D", style={"button_width": "56px"},
-                                                   tooltip="Camera: front, side, top or 3D"), "dws-views")
+        self.view_buttons = tagged(w.ToggleButtons(options=list(PAPER.views), value="3D", tooltip="Camera: front, "
+                                                   "side, top or 3D", style={"button_width": "56px"}), "dws-views")
         self.solution_picker = tagged(w.Dropdown(options=[("—", 0)], value=0, description="Assembly",
                                                  tooltip="Which in-domain solution to show",
                                                  style={"description_width": "64px"},
