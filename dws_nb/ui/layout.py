@@ -17,7 +17,7 @@ from .controls import SLIDER_MIN_PX
 
 #: Minimum widths (px) of the three columns; the controls' holds a slider row.
 CONTROLS_MIN_PX = SLIDER_MIN_PX + 46
-VIEW_MIN_PX = 420
+VIEW_MIN_PX = 360
 READOUT_MIN_PX = 270
 
 CSS = f"""
