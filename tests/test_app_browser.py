@@ -163,6 +163,16 @@ def test_app_draws_the_linkage_and_follows_the_sliders(app):
     _wait_text(page, f"{PAPER_SCOPE} .dws-status", "OK")
     page.wait_for_timeout(300)
     assert page.locator(f"{PAPER_SCOPE} .dws-scene canvas").first.screenshot() == moved  # same parameters, same picture
+    # orbit and zoom with the mouse: the camera syncs back to the kernel (no error, checked at the end)
+    b = page.locator(f"{PAPER_SCOPE} .dws-scene canvas").first.bounding_box()
+    x, y = b["x"] + b["width"] / 2, b["y"] + b["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(20):
+        page.mouse.move(x + 5 * k, y + 2 * k)
+    page.mouse.up()
+    page.mouse.wheel(0, 200)
+    page.locator(f"{PAPER_SCOPE} .dws-views button").filter(has_text="3D").click()
     _reset_paper(page)
 
 

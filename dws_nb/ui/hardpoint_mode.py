@@ -278,13 +278,15 @@ class HardpointExplorer:
                 return  # a page echoing a value back is no change
             pose = solve(self.design, travel, rack)
             met = M.compute(pose)
-            if pose.ok:
-                self.scene.show(pose.points, tyre=self._tyre(pose))
-                self._overlays(pose, met)
+            # the numbers first: the front-end handles messages in order, and the table is
+            # what a student reads while dragging; then the drawing, then the curves
+            self.readout.value = outputs_html(self.design, met)
             text = pose.message + ("" if pose.ok else " The drawing keeps the last pose that assembled.")
             extra = met.note() if pose.ok else ""
             self.status.value = status_html(pose.status, " ".join(t for t in (note, text, extra) if t))
-            self.readout.value = outputs_html(self.design, met)
+            if pose.ok:
+                self.scene.show(pose.points, tyre=self._tyre(pose))
+                self._overlays(pose, met)
             self._update_curves()
             self._solved = (self._version, travel, rack)
         except Exception:  # the UI boundary: keep the app alive and say what happened

@@ -204,15 +204,17 @@ class PaperExplorer:
         if r.n_solutions:
             a = r.solutions[k]
             shown = {"unknowns": a.unknowns, "points": a.points, "residual": a.residual}
-            self.scene.show(a.points)
+            broken = ()
             self.shown_unknowns = a.unknowns
             text = r.message if k == r.chosen_index else (
                 f"Showing assembly {k + 1} of {int(r.n_solutions)} (picked by hand). " + r.message)
         else:
             d = r.display()
             shown = {"unknowns": r.unknowns, "points": d.points, "residual": math.nan}
-            self.scene.show(d.points, d.broken)
+            broken = d.broken
             text = r.message + (" The open joint is drawn orange." if d.broken else
                                 " Drawn: an assembly outside the domain.")
-        self.status.value = status_html(r.status, text)
+        # the numbers first (the front-end handles messages in order), then the drawing
         self.readout.value = readout_html(r, shown, self.solve_ms)
+        self.status.value = status_html(r.status, text)
+        self.scene.show(shown["points"], broken)
