@@ -12,6 +12,7 @@ import html
 import math
 
 import ipywidgets as w
+from ipywidgets.widgets.widget_bool import ToggleButtonStyle
 
 from .. import paper
 
@@ -61,6 +62,8 @@ class Looks:
         self.button = w.Layout(width="32px", min_width="32px", padding="0")
         self.button_style = w.ButtonStyle()
         self.row = w.Layout(width="100%", align_items="center")
+        self.full = w.Layout(width="100%")
+        self.header_style = ToggleButtonStyle()
 
 
 def slider(name: str, label: str, value: float, low: float, high: float, step: float, fmt: str,
@@ -119,14 +122,15 @@ def baseline_ticks_css(sliders: dict[str, w.FloatSlider], baselines: dict[str, f
 class Section:
     """A titled group of rows that opens and closes on its own (several can be open)."""
 
-    def __init__(self, title: str, rows: list[w.Widget], opened: bool):
+    def __init__(self, title: str, rows: list[w.Widget], opened: bool, looks: Looks | None = None):
+        looks = looks or Looks()
         self.title = title
         self.header = w.ToggleButton(value=opened, tooltip=f"Show or hide the {title} sliders",
-                                     layout=w.Layout(width="100%"))
+                                     layout=looks.full, style=looks.header_style)
         self.header.add_class("dws-section-header")
         self.header.add_class(f"dws-section-{title.replace(' ', '-')}")
         self.body = w.VBox(rows, layout=w.Layout(width="100%"))
-        self.widget = w.VBox([self.header, self.body], layout=w.Layout(width="100%"))
+        self.widget = w.VBox([self.header, self.body], layout=looks.full)
         self.widget.add_class("dws-section")
         self.header.observe(lambda _: self._show(), names="value")
         self._show()
@@ -136,9 +140,10 @@ class Section:
         self.body.layout.display = "flex" if self.header.value else "none"
 
 
-def grouped(rows: dict[str, w.Widget]) -> list[Section]:
+def grouped(rows: dict[str, w.Widget], looks: Looks | None = None) -> list[Section]:
     """The paper's slider rows in one :class:`Section` per group, motion and upper arm open."""
-    return [Section(g, [rows[p.name] for p in paper.PARAMETERS if p.group == g], g in OPEN_GROUPS)
+    looks = looks or Looks()
+    return [Section(g, [rows[p.name] for p in paper.PARAMETERS if p.group == g], g in OPEN_GROUPS, looks)
             for g in GROUPS]
 
 

@@ -63,7 +63,7 @@ class PaperExplorer:
         looks = Looks()
         self.sliders = paper_sliders(looks)
         rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2", looks) for p in paper.PARAMETERS}
-        self.sections = grouped(rows)
+        self.sections = grouped(rows, looks)
         self.play = PlayControl(self.sliders["beta"], "beta")
         self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button = tagged(w.Button(description="Reset all to Table 2",

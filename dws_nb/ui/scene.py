@@ -138,36 +138,45 @@ def _lines(positions: np.ndarray, colour_pairs: np.ndarray, width: float, opacit
 
 
 class _Overlay:
-    """Segments plus points in one colour, hidden until shown (an optional drawing)."""
+    """Segments plus points in one colour, an optional drawing: its objects are made (and
+    added to the scene) the first time it is shown, so a page that never shows it has no
+    widget models for it; while hidden, new data stays in Python."""
 
     def __init__(self, n_segments: int, n_points: int, colour: Colour):
+        self.colour = colour
         self.segments = np.zeros((n_segments, 2, 3))
         self.points = np.zeros((n_points, 3))
-        self.geometry, self.lines = _lines(self.segments.astype(np.float32),
-                                           np.full((n_segments, 2, 3), colour, np.float32), 3.0)
-        self._pos = three.BufferAttribute(array=self.points.astype(np.float32))
-        self.dots = three.Points(three.BufferGeometry(attributes={"position": self._pos}),
-                                 three.PointsMaterial(size=12, sizeAttenuation=False, color=_hex(colour)))
-        self.dots.frustumCulled = False
-        self.lines.visible = self.dots.visible = False
+        self.lines = self.dots = None
 
     @property
-    def objects(self):
-        return [self.lines, self.dots]
+    def visible(self) -> bool:
+        return self.lines is not None and self.lines.visible
 
     def set(self, segments, points, center, scale) -> None:
         """New data (model units); sent to the front-end only while shown."""
         self.segments, self.points = np.asarray(segments, float), np.asarray(points, float)
-        if self.lines.visible:
+        if self.visible:
             self._send(center, scale)
 
-    def show(self, on: bool, center, scale) -> None:
-        if on:
+    def show(self, on: bool, center, scale, scene: three.Scene) -> None:
+        if on and self.lines is None:
+            self.geometry, self.lines = _lines(self._scene(center, scale), np.full(
+                self.segments.shape, self.colour, np.float32), 3.0)
+            self._pos = three.BufferAttribute(array=((self.points - center) * scale).astype(np.float32))
+            self.dots = three.Points(three.BufferGeometry(attributes={"position": self._pos}),
+                                     three.PointsMaterial(size=12, sizeAttenuation=False, color=_hex(self.colour)))
+            self.dots.frustumCulled = False
+            scene.children = (*scene.children, self.lines, self.dots)
+        elif on:
             self._send(center, scale)
-        self.lines.visible = self.dots.visible = bool(on)
+        if self.lines is not None:
+            self.lines.visible = self.dots.visible = bool(on)
+
+    def _scene(self, center, scale) -> np.ndarray:
+        return ((self.segments - center) * scale).astype(np.float32)
 
     def _send(self, center, scale) -> None:
-        self.geometry.positions = ((self.segments - center) * scale).astype(np.float32)
+        self.geometry.positions = self._scene(center, scale)
         self._pos.array = ((self.points - center) * scale).astype(np.float32)
 
 
@@ -194,8 +203,7 @@ class SuspensionScene:
             three.PointsMaterial(size=14, sizeAttenuation=False, vertexColors="VertexColors"))
         self.joints.frustumCulled = False
         self._ghost_model = _segments(layout, points, tyre)
-        self.ghost, self.ghost_mesh = _lines(self._scene(self._ghost_model), _colors(layout), 3.0, GHOST_OPACITY)
-        self.ghost_mesh.visible = False
+        self.ghost = self.ghost_mesh = None  # made when first pinned
         self.overlays = {"axis": _Overlay(1, 1, AXIS_COLOUR), "ic": _Overlay(2, 2, IC_COLOUR),
                          "rc": _Overlay(1, 1, RC_COLOUR)}
 
@@ -209,9 +217,8 @@ class SuspensionScene:
 
         self.camera = three.PerspectiveCamera(fov=FOV_DEG, aspect=width / height, near=0.05, far=400, up=(0, 0, 1))
         self.controls = three.OrbitControls(controlling=self.camera, target=(0.0, 0.0, 0.0))
-        overlays = [o for ov in self.overlays.values() for o in ov.objects]
         self.scene = three.Scene(
-            children=[floor, self.link_mesh, self.joints, self.ghost_mesh, *overlays, self.axes, *self.labels,
+            children=[floor, self.link_mesh, self.joints, self.axes, *self.labels,
                       self.camera, three.AmbientLight(intensity=0.9), three.HemisphereLight(intensity=0.4)],
             background="#f7f7f7")
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
@@ -258,9 +265,11 @@ class SuspensionScene:
         self._fit_frame(points, tyre, ground_z)
         self._floor_pos.array = self._floor()
         self._place_helpers()
-        self.ghost.positions = self._scene(self._ghost_model)
+        if self.ghost is not None:
+            self.ghost.positions = self._scene(self._ghost_model)
         for ov in self.overlays.values():
-            ov.show(ov.lines.visible, self.center, self.layout.scale)
+            if ov.visible:
+                ov.show(True, self.center, self.layout.scale, self.scene)
         self.show(points, self._broken, tyre)
         self.view(self.view_name)
 
@@ -293,7 +302,7 @@ class SuspensionScene:
 
     def show_overlay(self, name: str, on: bool) -> None:
         """Show or hide an overlay: ``"axis"`` (steering axis to the ground), ``"ic"``, ``"rc"``."""
-        self.overlays[name].show(on, self.center, self.layout.scale)
+        self.overlays[name].show(on, self.center, self.layout.scale, self.scene)
 
     def set_overlay(self, name: str, segments, points) -> None:
         """New data for the ``"ic"`` or ``"rc"`` overlay (model units)."""
@@ -303,8 +312,14 @@ class SuspensionScene:
         """Keep (or drop) the pose on screen now as a translucent ghost."""
         if on:
             self._ghost_model = _segments(self.layout, self._points, self._tyre)
-            self.ghost.positions = self._scene(self._ghost_model)
-        self.ghost_mesh.visible = bool(on)
+            if self.ghost is None:
+                self.ghost, self.ghost_mesh = _lines(self._scene(self._ghost_model), _colors(self.layout), 3.0,
+                                                     GHOST_OPACITY)
+                self.scene.children = (*self.scene.children, self.ghost_mesh)
+            else:
+                self.ghost.positions = self._scene(self._ghost_model)
+        if self.ghost_mesh is not None:
+            self.ghost_mesh.visible = bool(on)
 
 
 __all__ = ["FLOOR_LINES", "HARDPOINTS", "PAPER", "Layout", "SuspensionScene", "joint_colors", "look_at_quaternion"]
