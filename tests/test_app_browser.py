@@ -409,9 +409,16 @@ def test_a_blank_canvas_fails_the_pixel_check(server, pw):
 # ---- serving: kernels of closed pages are culled ------------------------------------------------
 
 def _kernels(pid: int) -> int:
+    """Live kernel processes under the server ``pid`` (a culled one may linger as a zombie)."""
     import psutil  # noqa: PLC0415
 
-    return sum("ipykernel_launcher" in " ".join(c.cmdline()) for c in psutil.Process(pid).children(recursive=True))
+    n = 0
+    for c in psutil.Process(pid).children(recursive=True):
+        try:
+            n += c.status() != psutil.STATUS_ZOMBIE and "ipykernel_launcher" in " ".join(c.cmdline())
+        except psutil.Error:  # it ended while we looked
+            pass
+    return n
 
 
 def test_kernels_of_closed_pages_are_culled(tmp_path, context):
