@@ -19,7 +19,6 @@ their targets, asserts nothing.
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 import time
 from pathlib import Path
@@ -27,9 +26,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from app_harness import browser, open_app, open_sections, playwright_session, voila_server, wait_for_pool  # noqa: E402
-
-import dws_nb  # noqa: E402
+from app_harness import (browser, drag_slider, fresh_solve_mismatch, open_app, playwright_session,  # noqa: E402
+                         random_key_moves, settle_ms, voila_server, wait_for_pool)
 
 TARGETS = {"paper_readout": 40, "paper_canvas": 50, "hp_table": 60, "hp_curves": 100, "drag_settle": 150, "cold": 2.0}
 #: Arm the probes: t0 at the Enter key; the time each watched element first changes after it.
@@ -76,62 +74,16 @@ def step(page, scope: str, name: str, value: float, watched: list[str], canvas: 
     return out
 
 
-def _values(page) -> dict[str, float]:
-    return page.evaluate("""() => Object.fromEntries([...document.querySelectorAll('.dws-mode-paper .dws-slider')].map(
-        s => [[...s.classList].find(c => c.startsWith('dws-slider-')).slice(11),
-              parseFloat(s.querySelector('.widget-readout').innerText.replace('\u2212', '-'))]))""")
-
-
-def matches_fresh_solve(page) -> bool:
-    text = page.locator(f"{PAPER} .dws-readout").inner_text()
-    fresh = dws_nb.solve_paper(_values(page))
-    n = int(re.search(r"solutions in the domain: (\d+)", text).group(1))
-    if n != fresh.n_solutions:
-        return False
-    if not n:
-        return True
-    shown = {k: float(re.search(rf"{k}\s+(-?[\d.]+)", text).group(1)) for k in dws_nb.paper.UNKNOWNS}
-    return any(all(abs(shown[k] - a.unknowns[k]) < 2e-6 for k in shown) for a in fresh.solutions)
-
-
-def settle_ms(page, quiet_ms: float = 1000.0) -> float:
-    """ms from now (the release) to the readout's last change, once it is quiet for ``quiet_ms``."""
-    page.evaluate("""() => { window.__dwsRelease = performance.now(); window.__dwsLast = window.__dwsRelease;
-      new MutationObserver(() => { window.__dwsLast = performance.now(); }).observe(
-        document.querySelector('.dws-mode-paper .dws-readout'),
-        {childList: true, subtree: true, characterData: true}); }""")
-    while True:
-        page.wait_for_timeout(100)
-        quiet = page.evaluate("performance.now() - window.__dwsLast")
-        if quiet > quiet_ms:
-            return page.evaluate("window.__dwsLast - window.__dwsRelease")
-
-
 def drag(page) -> tuple[float, bool]:
-    handle = page.locator(f"{PAPER} .dws-slider-beta .noUi-handle").first
-    handle.scroll_into_view_if_needed()
-    b = handle.bounding_box()
-    x, y = b["x"] + b["width"] / 2, b["y"] + b["height"] / 2
-    page.mouse.move(x, y)
-    page.mouse.down()
-    for k in range(60):
-        page.mouse.move(x + 30 * np.sin(k / 8) - k, y)
-    page.mouse.up()
-    ms = settle_ms(page)
-    return ms, matches_fresh_solve(page)
+    drag_slider(page, "beta", 60)
+    return settle_ms(page), fresh_solve_mismatch(page) == ""
 
 
 def soak(page, moves: int) -> tuple[float, bool]:
-    open_sections(page, PAPER)
-    handles = page.locator(f"{PAPER} .dws-slider .noUi-handle")
-    rng = np.random.default_rng(1)
-    keys = ("ArrowLeft", "ArrowRight", "PageUp", "PageDown")
     t0 = time.perf_counter()
-    for _ in range(moves):
-        handles.nth(int(rng.integers(handles.count()))).focus()
-        page.keyboard.press(keys[int(rng.integers(4))])
+    random_key_moves(page, moves, seed=1)
     settle_ms(page)
-    return time.perf_counter() - t0, matches_fresh_solve(page)
+    return time.perf_counter() - t0, fresh_solve_mismatch(page) == ""
 
 
 def main() -> None:

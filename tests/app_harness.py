@@ -8,6 +8,7 @@ kernel rejected: the page shows nothing of it) and any request to a non-loopback
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -323,3 +324,80 @@ def layout_problems(page, scope: str) -> list[str]:
             if min(a["r"], b["r"]) - max(a["l"], b["l"]) > 1 and min(a["b"], b["b"]) - max(a["t"], b["t"]) > 1:
                 bad.append(f"{a['sel']} {a} overlaps {b['sel']} {b}")
     return bad
+
+
+# ---- driving the paper tab (tests and benchmark) ---------------------------------------------
+
+PAPER_SCOPE = ".dws-mode-paper"
+
+
+def slider_values(page, scope: str = PAPER_SCOPE) -> dict[str, float]:
+    """Every slider's value as its box shows it, by name."""
+    return page.evaluate("""(scope) => Object.fromEntries([...document.querySelectorAll(scope + ' .dws-slider')].map(
+        s => [[...s.classList].find(c => c.startsWith('dws-slider-')).slice(11),
+              parseFloat(s.querySelector('.widget-readout').innerText.replace('\u2212', '-'))]))""", scope)
+
+
+def drag_slider(page, name: str, moves: int = 60, scope: str = PAPER_SCOPE) -> None:
+    """Drag slider ``name``'s handle with ``moves`` mouse moves (back and forth, drifting left)."""
+    handle = page.locator(f"{scope} .dws-slider-{name} .noUi-handle").first
+    handle.scroll_into_view_if_needed()
+    b = handle.bounding_box()
+    x, y = b["x"] + b["width"] / 2, b["y"] + b["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(moves):
+        page.mouse.move(x + 30 * math.sin(k / 8) - k, y)
+    page.mouse.up()
+
+
+def random_key_moves(page, moves: int, seed: int, scope: str = PAPER_SCOPE) -> None:
+    """``moves`` keyboard steps (arrows, page up/down) on sliders picked at random."""
+    import numpy as np  # noqa: PLC0415
+
+    open_sections(page, scope)
+    handles = page.locator(f"{scope} .dws-slider .noUi-handle")
+    rng = np.random.default_rng(seed)
+    keys = ("ArrowLeft", "ArrowRight", "PageUp", "PageDown")
+    count = handles.count()
+    for _ in range(moves):
+        handles.nth(int(rng.integers(count))).focus()
+        page.keyboard.press(keys[int(rng.integers(4))])
+
+
+def settle_ms(page, selector: str = f"{PAPER_SCOPE} .dws-readout", quiet_ms: float = 1000.0,
+              timeout_s: float = 60.0) -> float:
+    """ms from now (a release) to ``selector``'s last change, once it was quiet for ``quiet_ms``."""
+    page.evaluate("""(s) => { window.__dwsRelease = performance.now(); window.__dwsLast = window.__dwsRelease;
+      new MutationObserver(() => { window.__dwsLast = performance.now(); }).observe(
+        document.querySelector(s), {childList: true, subtree: true, characterData: true}); }""", selector)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+        if page.evaluate("performance.now() - window.__dwsLast") > quiet_ms:
+            return page.evaluate("window.__dwsLast - window.__dwsRelease")
+    raise TimeoutError(f"{selector} kept changing for {timeout_s} s")
+
+
+def paper_readout(page) -> tuple[int, dict[str, float]]:
+    """(solutions in the domain, unknowns in rad) as the paper readout shows them."""
+    from dws_nb.paper import UNKNOWNS  # noqa: PLC0415
+
+    text = page.locator(f"{PAPER_SCOPE} .dws-readout").first.inner_text()
+    n = int(re.search(r"solutions in the domain: (\d+)", text).group(1))
+    found = {k: re.search(rf"{k}\s+(-?[\d.]+|—)", text).group(1) for k in UNKNOWNS}
+    return n, {k: float("nan") if v == "—" else float(v) for k, v in found.items()}
+
+
+def fresh_solve_mismatch(page) -> str:
+    """Empty if the paper readout equals a fresh solve of the values the sliders show, else why not."""
+    import dws_nb  # noqa: PLC0415
+
+    values = slider_values(page)
+    fresh = dws_nb.solve_paper(values)
+    n, shown = paper_readout(page)
+    if n != fresh.n_solutions:
+        return f"{n} solutions shown, a fresh solve has {fresh.n_solutions} at {values}"
+    if n and not any(all(abs(shown[k] - a.unknowns[k]) < 2e-6 for k in shown) for a in fresh.solutions):
+        return f"shown {shown} is none of the fresh solutions at {values}"
+    return ""

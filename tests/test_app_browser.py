@@ -15,19 +15,19 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import dws_nb
 from dws_nb.corner import design as D
-from app_harness import (FLOOR_RGB, LAB_SIZES, ROOT, VOILA_SIZES, Watch, browser, browser_page, layout_problems,
-                         open_app, open_sections, pixel_stats, playwright_session, scene_colour_counts, server_process,
-                         set_slider,
+from app_harness import (FLOOR_RGB, LAB_SIZES, PAPER_SCOPE, ROOT, VOILA_SIZES, Watch, browser, browser_page,
+                         drag_slider, fresh_solve_mismatch, layout_problems, open_app, open_sections, pixel_stats,
+                         playwright_session, random_key_moves, scene_colour_counts, server_process, set_slider,
+                         settle_ms, slider_values,
                          voila_server, wait_for_pool)
 
 pytestmark = pytest.mark.browser
 ARTIFACTS = ROOT / "artifacts"
-PAPER_SCOPE, HP_SCOPE = ".dws-mode-paper", ".dws-mode-hardpoint"
+HP_SCOPE = ".dws-mode-hardpoint"
 #: Console lines that are expected and say nothing about our widgets: lab-extension version
 #: notices, and bqplot's d3 laying out an axis group before the figure has a height
 #: ("translate(580,undefined)", at load; the chart then draws normally, as the screenshots show).
@@ -82,20 +82,6 @@ def _tab(page, title):
     page.locator(".lm-TabBar-tabLabel", has_text=title).first.click()
 
 
-def _settle(page, selector, quiet_ms=400, timeout_s=20):
-    """Wait until ``selector``'s text stops changing for ``quiet_ms``; return it."""
-    deadline = time.monotonic() + timeout_s
-    last, since = None, time.monotonic()
-    while time.monotonic() < deadline:
-        now = _text(page, selector)
-        if now != last:
-            last, since = now, time.monotonic()
-        elif time.monotonic() - since > quiet_ms / 1e3:
-            return now
-        page.wait_for_timeout(50)
-    raise TimeoutError(f"{selector} kept changing for {timeout_s} s")
-
-
 def _reset_paper(page):
     _tab(page, "Paper model")
     before = _text(page, f"{PAPER_SCOPE} .dws-readout")
@@ -103,34 +89,12 @@ def _reset_paper(page):
     with contextlib.suppress(Exception):
         page.wait_for_function("(t) => document.querySelector('.dws-mode-paper .dws-readout').innerText !== t",
                                arg=before, timeout=3000)
-    _settle(page, f"{PAPER_SCOPE} .dws-readout")
-
-
-def _slider_values(page, scope=PAPER_SCOPE) -> dict[str, float]:
-    return page.evaluate("""(scope) => Object.fromEntries([...document.querySelectorAll(scope + ' .dws-slider')].map(
-        s => [[...s.classList].find(c => c.startsWith('dws-slider-')).slice(11),
-              parseFloat(s.querySelector('.widget-readout').innerText.replace('\u2212', '-'))]))""", scope)
-
-
-def _readout_state(page) -> tuple[int, dict[str, float]]:
-    """(solutions in the domain, unknowns in rad) as the paper readout shows them."""
-    text = _text(page, f"{PAPER_SCOPE} .dws-readout")
-    n = int(re.search(r"solutions in the domain: (\d+)", text).group(1))
-    unknowns = {}
-    for name in dws_nb.paper.UNKNOWNS:
-        m = re.search(rf"{name}\s+(-?[\d.]+|—)", text)
-        unknowns[name] = float(m.group(1)) if m.group(1) != "—" else float("nan")
-    return n, unknowns
+    settle_ms(page, quiet_ms=400)
 
 
 def _assert_matches_a_fresh_solve(page):
     """The readout equals a fresh solve of the parameters the sliders show."""
-    values = _slider_values(page)
-    fresh = dws_nb.solve_paper(values)
-    n, shown = _readout_state(page)
-    assert n == fresh.n_solutions, (values, n, fresh.n_solutions)
-    if n:
-        assert any(all(abs(shown[k] - a.unknowns[k]) < 2e-6 for k in shown) for a in fresh.solutions), (values, shown)
+    assert fresh_solve_mismatch(page) == ""
 
 
 # ---- drawing and following -----------------------------------------------------------------
@@ -261,14 +225,14 @@ def test_play_runs_beta_through_its_range_and_stops(app):
     seen = []
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
-        v = _slider_values(page)["beta"]
+        v = slider_values(page)["beta"]
         if not seen or v != seen[-1]:
             seen.append(v)
         if v >= 3.14:
             break
         page.wait_for_timeout(40)
     page.wait_for_timeout(800)
-    assert _slider_values(page)["beta"] == pytest.approx(3.14), seen  # stopped at the end (no loop)
+    assert slider_values(page)["beta"] == pytest.approx(3.14), seen  # stopped at the end (no loop)
     assert len(seen) > 10 and seen[0] < -3.0 and all(b > a for a, b in zip(seen, seen[1:])), seen
     _assert_matches_a_fresh_solve(page)
     _reset_paper(page)
@@ -277,17 +241,9 @@ def test_play_runs_beta_through_its_range_and_stops(app):
 def test_a_drag_ends_at_a_fresh_solve(app):
     page, _ = app
     _tab(page, "Paper model")
-    handle = page.locator(f"{PAPER_SCOPE} .dws-slider-beta .noUi-handle").first
-    handle.scroll_into_view_if_needed()
-    box = handle.bounding_box()
-    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(x, y)
-    page.mouse.down()
-    for k in range(60):
-        page.mouse.move(x + 2 * np.sin(k / 6) * 20 - k, y)
-    page.mouse.up()
-    _settle(page, f"{PAPER_SCOPE} .dws-readout")
-    assert _slider_values(page)["beta"] != pytest.approx(-0.4)
+    drag_slider(page, "beta", 60)
+    settle_ms(page)
+    assert slider_values(page)["beta"] != pytest.approx(-0.4)
     _assert_matches_a_fresh_solve(page)
     _reset_paper(page)
 
@@ -295,14 +251,8 @@ def test_a_drag_ends_at_a_fresh_solve(app):
 def test_a_random_soak_ends_responsive_and_consistent(app):
     page, _ = app
     _tab(page, "Paper model")
-    open_sections(page, PAPER_SCOPE)
-    handles = page.locator(f"{PAPER_SCOPE} .dws-slider .noUi-handle")
-    rng = np.random.default_rng(8)
-    keys = ("ArrowLeft", "ArrowRight", "PageUp", "PageDown")
-    for _ in range(200):
-        handles.nth(int(rng.integers(handles.count()))).focus()
-        page.keyboard.press(keys[int(rng.integers(4))])
-    _settle(page, f"{PAPER_SCOPE} .dws-readout", quiet_ms=800, timeout_s=60)
+    random_key_moves(page, 200, seed=8)
+    settle_ms(page)
     _assert_matches_a_fresh_solve(page)
     before = _text(page, f"{PAPER_SCOPE} .dws-readout")
     t0 = time.monotonic()
