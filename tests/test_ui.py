@@ -272,7 +272,8 @@ def test_every_slider_row_keeps_a_200px_track_and_a_reset(app):
     row = next(r for sec in app.sections for r in sec.body.children if getattr(r, "children", ())[:1] == (s,))
     row.children[1].click()  # its own reset
     assert s.value == 2.0 and app.params() == dict(paper.BASELINE)
-    assert ".dws-slider-beta .noUi-target" in C.baseline_ticks_css(app.sliders, dict(paper.BASELINE))
+    css = C.baseline_ticks_css(app.sliders, dict(paper.BASELINE))
+    assert ".dws-slider-beta .noUi-target::after{left:calc(43.63% - 1px)}" in css  # (-0.4 + 3.14) / 6.28
 
 
 def test_sections_open_together(app):

@@ -109,13 +109,13 @@ def slider_row(s: w.FloatSlider, baseline: float, what: str = "the baseline", lo
 
 
 def baseline_ticks_css(sliders: dict[str, w.FloatSlider], baselines: dict[str, float]) -> str:
-    """CSS drawing each slider's baseline as a tick on its track (a gradient, no widget)."""
-    rules = []
+    """CSS drawing each slider's baseline as a tick across its track (a pseudo-element, no
+    widget); the handle covers it while the slider sits at the baseline."""
+    rules = [".dws-slider .noUi-target::after{content:'';position:absolute;top:-5px;width:2px;height:14px;"
+             "background:#7a7a7a;pointer-events:none}"]
     for name, s in sliders.items():
         pct = 100.0 * (baselines[name] - s.min) / (s.max - s.min)
-        rules.append(f".dws-slider-{name} .noUi-target{{background:linear-gradient(to right,transparent "
-                     f"calc({pct:.2f}% - 1px),#6a6a6a calc({pct:.2f}% - 1px),#6a6a6a calc({pct:.2f}% + 1px),"
-                     f"transparent calc({pct:.2f}% + 1px)) no-repeat,var(--jp-layout-color3,#ddd)}}")
+        rules.append(f".dws-slider-{name} .noUi-target::after{{left:calc({pct:.2f}% - 1px)}}")
     return "".join(rules)
 
 
