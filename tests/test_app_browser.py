@@ -377,11 +377,13 @@ def test_kernels_of_closed_pages_are_culled(tmp_path, context):
 
         pid = app_harness.server_process.last.pid
         wait_for_pool(log)
-        for _ in range(3):
-            page = context.new_page()
+        pages = [context.new_page() for _ in range(3)]
+        for page in pages:  # three pages open at once: connected kernels are never culled
             open_app(page, url)
-            page.close()
+        page.wait_for_timeout(4000)  # longer than --cull-idle
         opened = _kernels(pid)
+        for page in pages:
+            page.close()
         deadline = time.monotonic() + 40
         while _kernels(pid) > 1 and time.monotonic() < deadline:
             time.sleep(0.5)
