@@ -261,7 +261,8 @@ def set_slider(page, name: str, value: float, scope: str = "") -> None:
 
 #: Geometry of the layout from inside the page: per slider, whether its value box is
 #: fully visible once scrolled into view (hit-tested) and its track width; the boxes of
-#: the controls, scene, readout and curves.
+#: the controls, scene, readout and curves; any readout or status whose content is wider
+#: than its box.
 LAYOUT_PROBE = """
 (scope) => {
   const root = document.querySelector(scope);
@@ -295,7 +296,9 @@ LAYOUT_PROBE = """
       }
     }
   }
-  return {sliders, boxes};
+  const clipped = [...root.querySelectorAll('.dws-readout, .dws-status')].filter(
+    el => el.offsetParent !== null && el.scrollWidth > el.clientWidth + 1).map(el => el.className);
+  return {sliders, boxes, clipped};
 }
 """
 
@@ -318,6 +321,7 @@ def layout_problems(page, scope: str) -> list[str]:
                        f"points (covered or clipped by {s['by']})")
         if s["track"] < MIN_TRACK_PX - 10:
             bad.append(f"slider {s['name']}: track {s['track']:.0f} px < 200")
+    bad += [f"{c}: its content is wider than its box (clipped)" for c in geo["clipped"]]
     boxes = geo["boxes"]
     for i, a in enumerate(boxes):
         for b in boxes[i + 1:]:

@@ -18,7 +18,7 @@ from .controls import SLIDER_MIN_PX
 #: Minimum widths (px) of the three columns; the controls' holds a slider row.
 CONTROLS_MIN_PX = SLIDER_MIN_PX + 46
 VIEW_MIN_PX = 360
-READOUT_MIN_PX = 270
+READOUT_MIN_PX = 300
 
 CSS = f"""
 .dws-app {{ width: 100%; box-sizing: border-box; overflow: visible !important; }}
@@ -28,7 +28,7 @@ CSS = f"""
   overflow: visible !important; }}
 .dws-view {{ flex: 1 1 460px !important; min-width: {VIEW_MIN_PX}px !important; max-width: 820px;
   overflow: visible !important; }}
-.dws-readout {{ flex: 1 1 280px !important; min-width: {READOUT_MIN_PX}px !important; max-width: 470px;
+.dws-readout {{ flex: 1 1 300px !important; min-width: {READOUT_MIN_PX}px !important; max-width: 470px;
   overflow-x: auto !important; }}
 .dws-bottom {{ flex: 1 1 100% !important; width: 100%; min-width: 0; overflow: visible !important; }}
 .dws-scene {{ width: 100% !important; height: auto !important; }}
