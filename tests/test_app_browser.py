@@ -157,7 +157,7 @@ def test_the_floor_is_a_floor(app):
     views.filter(has_text="3D").click()
     assert front["count"] > 200 and top["count"] > 1000, (front, top)
     assert front["top"] > 0.5 and front["rows"] < 0.45, front  # a band in the lower part: a floor seen from its side
-    assert top["rows"] > 0.8, top  # seen from above it fills the view
+    assert top["bottom"] - top["top"] > 0.7, top  # seen from above it fills the view
 
 
 # ---- layout at every size ------------------------------------------------------------------

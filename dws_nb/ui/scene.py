@@ -37,6 +37,10 @@ IC_COLOUR = (0.0, 0.45, 0.95)
 RC_COLOUR = (0.85, 0.0, 0.6)
 #: The ghost of a pinned pose: drawn at this opacity.
 GHOST_OPACITY = 0.28
+#: The top views look down from this far off the vertical (tan of the tilt): exactly
+#: overhead, the orbit controls (which keep the camera's up +z) have no defined "up" and,
+#: once a student has orbited, draw a broken picture.
+TOP_TILT = 0.02
 #: Camera field of view (deg) and the margin around the linkage when the camera is fitted.
 FOV_DEG = 40.0
 FIT_MARGIN = 0.9
@@ -79,7 +83,7 @@ PAPER = Layout(
         ("UprightL", GREEN), ("UprightU", GREEN), ("UprightS", GREEN),
         ("Rodin", BLACK), ("Rodout", BLACK),
     ),
-    views={"front": (0.0, -1.0, 0.0), "side": (1.0, 0.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.0, -1.4, 0.8)},
+    views={"front": (0.0, -1.0, 0.0), "side": (1.0, 0.0, 0.0), "top": (0.0, -TOP_TILT, 1.0), "3D": (1.0, -1.4, 0.8)},
     labels=(("x lateral", (1.35, 0, 0)), ("y", (0, 1.2, 0)), ("z up", (0, 0, 1.2))),
     axis=("LCAout", "UCAout"),
 )
@@ -99,7 +103,7 @@ HARDPOINTS = Layout(
         ("lca_front", PURPLE), ("lca_rear", PURPLE), ("lca_outer", PURPLE),
         ("tie_inner", BLACK), ("tie_outer", BLACK), ("wheel_center", GREY),
     ),
-    views={"front": (1.0, 0.0, 0.0), "side": (0.0, 1.0, 0.0), "top": (0.0, 0.0, 1.0), "3D": (1.3, 1.2, 0.8)},
+    views={"front": (1.0, 0.0, 0.0), "side": (0.0, 1.0, 0.0), "top": (-TOP_TILT, 0.0, 1.0), "3D": (1.3, 1.2, 0.8)},
     labels=(("x forward", (1.6, 0, 0)), ("y left", (0, 1.4, 0)), ("z up", (0, 0, 1.3))),
     axis=("lca_outer", "uca_outer"),
     scale=1.0 / 150.0,
@@ -280,10 +284,9 @@ class SuspensionScene:
         d = np.asarray(self.layout.views[name], float)
         distance = FIT_MARGIN * self.radius / np.sin(np.radians(FOV_DEG) / 2)
         position = distance * d / np.linalg.norm(d)
-        up = (0.0, 1.0, 0.0) if name == "top" else (0.0, 0.0, 1.0)
         with self.camera.hold_sync():
             self.camera.position = tuple(float(c) for c in position)
-            self.camera.quaternion = look_at_quaternion(position, (0.0, 0.0, 0.0), up)
+            self.camera.quaternion = look_at_quaternion(position, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
         self.controls.target = (0.0, 0.0, 0.0)
 
     # ---- drawing --------------------------------------------------------------------
