@@ -35,6 +35,10 @@ UI_DIR = Path(__file__).resolve().parent / "ui"
 SERVE_POOL_SIZE = 1
 SERVE_CULL_IDLE_S = 120.0
 SERVE_CULL_INTERVAL_S = 30
+#: Lab extensions the app's page does not need (Notebook 7's logs an error in Voila; the
+#: Voila-preview button and code highlighting have nothing to do on it): fewer scripts to load.
+SERVE_SKIP_EXTENSIONS = ("@jupyter-notebook/lab-extension", "@voila-dashboards/jupyterlab-preview",
+                         "jupyterlab_pygments")
 #: The most rows one sweep may have.
 MAX_SWEEP_ROWS = 1_000_000
 
@@ -243,7 +247,7 @@ def serve_command(nb: Path, args) -> tuple[list[str], dict[str, str]]:
            f"--MappingKernelManager.cull_idle_timeout={args.cull_idle:g}",
            f"--MappingKernelManager.cull_interval={interval}",
            "--MappingKernelManager.cull_connected=False",
-           "--VoilaConfiguration.extension_denylist=@jupyter-notebook/lab-extension"]
+           *(f"--VoilaConfiguration.extension_denylist={name}" for name in SERVE_SKIP_EXTENSIONS)]
     env = dict(os.environ)
     env["JUPYTER_PATH"] = os.pathsep.join(p for p in (str(UI_DIR / "jupyter"), env.get("JUPYTER_PATH", "")) if p)
     return cmd, env
@@ -253,6 +257,9 @@ def serve(args) -> int:
     nb = explorer_notebook(args.notebook)
     cmd, env = serve_command(nb, args)
     print(f"DWS Explorer: http://{args.host}:{args.port}/  (Ctrl-C stops it)", flush=True)
+    if os.name == "posix":  # Voila takes this process's place, so a signal to dws-nb stops it
+        os.chdir(nb.parent)
+        os.execve(cmd[0], cmd, env)
     return subprocess.call(cmd, cwd=nb.parent, env=env)
 
 
