@@ -144,3 +144,26 @@ def test_the_axle_is_a_validated_value():
         dataclasses.replace(ax, vehicle=D.Vehicle(spring_rate_n_per_mm=3.0))
     with pytest.raises(ValueError, match="right: must be a Design"):
         dataclasses.replace(ax, right=np.zeros(3))
+
+
+def test_axle_files_are_read_like_design_files_fifo_directory_depth_bom(tmp_path):
+    import os
+
+    fifo = tmp_path / "axle.fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="is a FIFO"):  # refused before it is opened: never blocks
+        dws_nb.load_axle(fifo)
+    with pytest.raises(ValueError, match="is a directory"):
+        dws_nb.load_axle(tmp_path)
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000, encoding="utf-8")
+    with pytest.raises(ValueError, match="nested more than"):
+        dws_nb.load_axle(deep)
+    bom = tmp_path / "bom.json"
+    bom.write_text("\ufeff{}", encoding="utf-8")
+    with pytest.raises(ValueError, match="byte order mark"):
+        dws_nb.load_axle(bom)
+    big = tmp_path / "big.json"
+    big.write_text(" " * (D.MAX_DESIGN_BYTES + 1), encoding="utf-8")
+    with pytest.raises(ValueError, match="at most"):
+        dws_nb.load_axle(big)

@@ -30,7 +30,6 @@ import dataclasses
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from importlib import resources
-import json
 import os
 from pathlib import Path
 from typing import Any, Mapping
@@ -244,26 +243,17 @@ def axle_from_dict(data: Any, source: str = "axle", base: str | os.PathLike | No
 
 
 def axle_from_json(text: str, source: str = "axle", base: str | os.PathLike | None = None) -> Axle:
-    """Parse and validate an axle file's text (duplicate keys and NaN literals rejected)."""
-    try:
-        data = json.loads(text, object_pairs_hook=D._pairs_no_duplicates, parse_constant=float)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
-    return axle_from_dict(data, source=source, base=base)
+    """Parse (with the design files' limits, :func:`dws_nb.corner.design.parse_json_text`)
+    and validate an axle file's text."""
+    return axle_from_dict(D.parse_json_text(text, source, "axle file"), source=source, base=base)
 
 
 def load_axle(path: str | os.PathLike) -> Axle:
-    """Read, parse and validate an axle file; design files it names are read relative to
-    its folder.  ``ValueError`` names the key and the problem (``OSError`` if the file
-    cannot be read)."""
+    """Read (a regular file only, as design files), parse and validate an axle file; design
+    files it names are read relative to its folder.  ``ValueError`` names the key and the
+    problem (``OSError`` if the file cannot be read)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    return axle_from_json(text, source=str(p), base=p.parent)
+    return axle_from_json(D.read_text_file(p, "axle"), source=str(p), base=p.parent)
 
 
 def axle_to_dict(ax: Axle) -> dict:

@@ -485,16 +485,15 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     return design
 
 
-def design_from_json(text: str, source: str = "design") -> Design:
-    """Parse and validate a design file's text (duplicate keys and NaN literals rejected).
-
-    The text may have at most :data:`MAX_DESIGN_BYTES` characters and :data:`MAX_JSON_DEPTH`
-    levels of nesting (checked before parsing); a leading byte order mark is refused.
-    """
+def parse_json_text(text: str, source: str, what: str = "design file") -> Any:
+    """Parse the text of a design (or axle) file, with the limits checked before parsing:
+    at most :data:`MAX_DESIGN_BYTES` characters and :data:`MAX_JSON_DEPTH` levels of nesting;
+    no byte order mark, no duplicate key (NaN/Infinity literals parse as floats, which
+    the number checks then refuse naming their key).  ``ValueError`` starts with ``source``."""
     if not isinstance(text, str):
-        raise TypeError(f"{source}: the design text must be a str, got {type(text).__name__}")
+        raise TypeError(f"{source}: the {what.split()[0]} text must be a str, got {type(text).__name__}")
     if len(text) > MAX_DESIGN_BYTES:
-        raise ValueError(f"{source}: {len(text)} characters; a design file may have at most {MAX_DESIGN_BYTES} "
+        raise ValueError(f"{source}: {len(text)} characters; a {what} may have at most {MAX_DESIGN_BYTES} "
                          "(dws_nb.corner.design.MAX_DESIGN_BYTES; a design is about 1 kB)")
     if text.startswith("\ufeff"):
         raise ValueError(f"{source}: starts with a byte order mark (U+FEFF); save the file as UTF-8 without BOM")
@@ -503,12 +502,16 @@ def design_from_json(text: str, source: str = "design") -> Design:
         raise ValueError(f"{source}: nested more than {MAX_JSON_DEPTH} levels deep ([ and {{); a design nests 3 "
                          "(dws_nb.corner.design.MAX_JSON_DEPTH)")
     try:
-        data = json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
+        return json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
     except (ValueError, RecursionError) as exc:  # a duplicate key, an integer of over 4300 digits
         raise ValueError(f"{source}: {exc}") from None
-    return design_from_dict(data, source=source)
+
+
+def design_from_json(text: str, source: str = "design") -> Design:
+    """Parse (:func:`parse_json_text`) and validate a design file's text."""
+    return design_from_dict(parse_json_text(text, source), source=source)
 
 
 _JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
@@ -569,21 +572,24 @@ def _pairs_no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
     return out
 
 
-def load_design(path: str | os.PathLike) -> Design:
-    """Read, parse and validate a design file; raise ``ValueError`` naming the key and the
-    problem (``OSError`` if the file cannot be read).
+def read_text_file(path: str | os.PathLike, what: str = "design") -> str:
+    """The UTF-8 text of a regular file of at most :data:`MAX_DESIGN_BYTES`, else ``ValueError``.
 
-    Only a regular file of at most :data:`MAX_DESIGN_BYTES` is read: a FIFO, a device or
-    a directory is refused before it is opened (and the file is opened non-blocking and
-    checked again, so one swapped in meanwhile cannot block the reader).
+    A FIFO, a device or a directory is refused before it is opened (and the file is opened
+    non-blocking and checked again, so one swapped in meanwhile cannot block the reader).
     """
     p = Path(path)
-    data = _read_regular_file(p, MAX_DESIGN_BYTES)
+    data = _read_regular_file(p, MAX_DESIGN_BYTES, what)
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ValueError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    return design_from_json(text, source=str(p))
+
+
+def load_design(path: str | os.PathLike) -> Design:
+    """Read (:func:`read_text_file`), parse and validate a design file; raise ``ValueError``
+    naming the key and the problem (``OSError`` if the file cannot be read)."""
+    return design_from_json(read_text_file(path), source=str(Path(path)))
 
 
 def _file_kind(mode: int) -> str:
@@ -595,13 +601,13 @@ def _file_kind(mode: int) -> str:
     return "not a regular file"
 
 
-def _read_regular_file(p: Path, max_bytes: int) -> bytes:
+def _read_regular_file(p: Path, max_bytes: int, what: str = "design") -> bytes:
     """The bytes of the regular file ``p`` (at most ``max_bytes``), else ``ValueError``."""
     def check(st: os.stat_result) -> None:
         if not stat.S_ISREG(st.st_mode):
-            raise ValueError(f"{p}: is {_file_kind(st.st_mode)}, not a regular file; a design is read from a file")
+            raise ValueError(f"{p}: is {_file_kind(st.st_mode)}, not a regular file; a {what} is read from a file")
         if st.st_size > max_bytes:
-            raise ValueError(f"{p}: {st.st_size} bytes; a design file may have at most {max_bytes} "
+            raise ValueError(f"{p}: {st.st_size} bytes; a {what} file may have at most {max_bytes} "
                              "(dws_nb.corner.design.MAX_DESIGN_BYTES; a design is about 1 kB)")
 
     check(os.stat(p))
@@ -610,7 +616,7 @@ def _read_regular_file(p: Path, max_bytes: int) -> bytes:
         check(os.fstat(fd))
         data = f.read(max_bytes + 1)
     if len(data) > max_bytes:  # it grew while being read
-        raise ValueError(f"{p}: more than {max_bytes} bytes; a design file may have at most {max_bytes}")
+        raise ValueError(f"{p}: more than {max_bytes} bytes; a {what} file may have at most {max_bytes}")
     return data
 
 
