@@ -61,7 +61,7 @@ def test_arrays_broadcast_and_infeasible_elements_are_nan_with_the_message():
 
 def test_a_toggle_is_nan_with_the_solvers_reason():
     """The tie rod at its shortest reach: the loop is at a toggle, the rates are infinite."""
-    from dws_nb.exercises import _tie_rod_reach
+    from dws_nb.exercises.paper_tasks import _tie_rod_reach
 
     S = paper_sensitivity(xRodout=_tie_rod_reach(dict(BASELINE))[0])
     assert S.solution.status == "singular" and S.condition > 1e6

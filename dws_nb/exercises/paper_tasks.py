@@ -1,119 +1,18 @@
-"""Classroom exercises on the seed paper's model: tasks and the functions that check them.
-
-Each exercise in ``notebooks/exercises/`` states a goal, lets the student compute or
-tune something with :mod:`dws_nb`, and calls one ``check_*`` function here.  A check
-takes the student's answer and returns a :class:`CheckResult`: ``ok``, a message that
-says whether the answer is right and *why* (what the mechanism does there), and a hint
-when it is not.  Checks never raise on a student's answer: a placeholder (``None``,
-``...``), a wrong type or a NaN gives ``ok=False`` and says what was expected.
-
-The reference answers are computed here from the exact solver (:func:`dws_nb.solve_paper`)
-on the paper's frame and units (x lateral outboard, y longitudinal, z up; unit-less
-lengths; radians), so they follow the model, not numbers typed into a notebook.
-
-=========================  =========================================================
-check                      the student gives
-=========================  =========================================================
-:func:`check_transform`    the 4x4 matrix ``ACUCA`` built by hand at :data:`TRANSFORM_TASK`
-:func:`check_beta_range`   the interval of ``beta`` in which the Table 2 linkage assembles
-:func:`check_tie_rod_range`  the interval of (positive) ``xRodout`` that closes the tie-rod loop
-:func:`check_camber_gain`  d(camber)/d(beta) at two upper arm lengths (:data:`CAMBER_TASK`)
-:func:`check_bump_steer`   the ``tzcr`` that minimises the steer spread (:data:`BUMP_STEER_TASK`)
-:func:`check_sensitivity`  d(bump steer)/d(tie_inner z) of fs_front at +20 mm, and the
-                           first-order move that cancels it (:data:`SENSITIVITY_TASK`, mm)
-=========================  =========================================================
-
-Pure functions of numpy, scipy, :mod:`dws_nb.paper` and (exercise 6, on a hardpoint design in
-mm) :mod:`dws_nb.corner`; no UI imports.
-"""
+"""Exercises 1-5, on the seed paper's model: tasks and the checks of the students' answers."""
 
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Mapping
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from . import paper
-from .geometry import rotX, rotY, rotZ
-
-__all__ = [
-    "CheckResult",
-    "TRANSFORM_TASK", "BETA_RANGE_TASK", "TIE_ROD_TASK", "CAMBER_TASK", "BUMP_STEER_TASK",
-    "check_transform", "check_beta_range", "check_tie_rod_range", "check_camber_gain", "check_bump_steer",
-    "upright_camber", "upright_steer", "steer_spread",
-    "SENSITIVITY_TASK", "check_sensitivity",
-]
-
-# --------------------------------------------------------------------------------------
-# The result every check returns
-# --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class CheckResult:
-    """What a check says: ``ok``, a ``message`` (right or not, and why) and a ``hint``.
-
-    ``bool(result)`` is ``ok``, so a teacher's notebook can ``assert check_...(answer)``.
-    Printing it (or leaving it as a cell's last value) shows the message.
-    """
-
-    ok: bool
-    message: str
-    hint: str = ""
-
-    def __bool__(self) -> bool:
-        return self.ok
-
-    def __str__(self) -> str:
-        head = "RIGHT. " if self.ok else "NOT YET. "
-        tail = f"\nHint: {self.hint}" if (self.hint and not self.ok) else ""
-        return head + self.message + tail
-
-    def __repr__(self) -> str:
-        return str(self)
-
-
-def _right(message: str) -> CheckResult:
-    return CheckResult(True, message)
-
-
-def _wrong(message: str, hint: str) -> CheckResult:
-    return CheckResult(False, message, hint)
-
-
-def _number(value: Any, name: str) -> tuple[float | None, CheckResult | None]:
-    """A student's scalar answer as a float, or the result that says why it is not one."""
-    if value is None or value is Ellipsis:
-        return None, _wrong(f"no answer yet for {name}: replace the placeholder with your value.",
-                            "compute it in the cell above, then run the check again.")
-    try:
-        x = float(np.asarray(value, dtype=np.float64))
-    except (TypeError, ValueError):
-        return None, _wrong(f"{name} must be a number, got {value!r}.", "give a plain float, e.g. 0.25.")
-    if not math.isfinite(x):
-        return None, _wrong(f"{name} is {x}, not a finite number.",
-                            "NaN usually means the linkage did not assemble where you evaluated it: "
-                            "check the status of your solve_paper results.")
-    return x, None
-
-
-def _interval(low: Any, high: Any) -> tuple[tuple[float, float] | None, CheckResult | None]:
-    lo, bad = _number(low, "low")
-    if bad is not None:
-        return None, bad
-    hi, bad = _number(high, "high")
-    if bad is not None:
-        return None, bad
-    if lo > hi:
-        return None, _wrong(f"your range starts at {lo:.4g} and ends at {hi:.4g}: low must not exceed high.",
-                            "swap the two values.")
-    return (lo, hi), None
-
+from .. import paper
+from ..geometry import rotX, rotY, rotZ
+from .check import CheckResult, _interval, _number, _right, _wrong
 
 # --------------------------------------------------------------------------------------
 # Exercise 1: a homogeneous transform by hand
@@ -541,99 +440,3 @@ def check_bump_steer(tzcr: Any) -> CheckResult:
     return _wrong(f"with tzcr = {z:.4f} the steer still varies by {spread:.4f} rad ({deg(spread):.2f} deg) over the "
                   f"range; a better tzcr brings that below {s_opt + task['spread_tol']:.3f} rad.",
                   f"{direction} tzcr: plot upright_steer against beta, or scan tzcr and watch steer_spread fall.")
-
-
-# --------------------------------------------------------------------------------------
-# Exercise 6: sensitivity of bump steer to the tie rod's inner joint (hardpoint model, mm)
-# --------------------------------------------------------------------------------------
-
-#: The fs_front preset at ``travel_mm`` (rack 0): how fast does bump steer change per mm of
-#: ``point``'s ``axis``, and how far must that coordinate move (first order) to cancel it?
-SENSITIVITY_TASK: Mapping[str, Any] = {
-    "preset": "fs_front", "travel_mm": 20.0, "output": "bump_steer_deg_per_mm", "point": "tie_inner",
-    "axis": "z", "rel_tol": 0.02, "move_rel_tol": 0.05,
-}
-
-
-def _sensitivity_reference() -> dict[str, float]:
-    """The exact derivative (dws_nb.sensitivity), the output's value, and toe's derivative (a slip)."""
-    from .corner.design import load_preset
-    from .corner.sensitivity import AXES, sensitivity
-
-    t = SENSITIVITY_TASK
-    d = load_preset(t["preset"])
-    j = AXES.index(t["axis"])
-    S = sensitivity(d, t["travel_mm"])
-    return {"derivative": float(S[t["output"]][t["point"]][j]), "value": float(S.metrics[t["output"]]),
-            "toe": float(S["toe_deg"][t["point"]][j])}
-
-
-def _bump_steer_after(move_mm: float) -> float:
-    """Bump steer at the task's travel, exactly, with the task's coordinate moved by ``move_mm``."""
-    import dataclasses
-
-    from .corner.design import load_preset
-    from .corner.metrics import compute
-    from .corner.sensitivity import AXES
-    from .corner.solve import solve
-
-    t = SENSITIVITY_TASK
-    d = load_preset(t["preset"])
-    p = getattr(d, t["point"]).copy()
-    p[AXES.index(t["axis"])] += move_mm
-    moved = dataclasses.replace(d, **{t["point"]: p})
-    return float(compute(solve(moved, t["travel_mm"], 0.0))[t["output"]])
-
-
-def check_sensitivity(derivative: Any, move_mm: Any) -> CheckResult:
-    """Check d(bump steer)/d(tie_inner z) at fs_front's +20 mm ((deg/mm) per mm) and the
-    first-order move of tie_inner z (mm) that cancels the bump steer there.
-
-    The derivative is right within 2 % of the exact one (:func:`dws_nb.sensitivity`), the move
-    within 5 % of -bump_steer / derivative.  The message names the usual slips: the sign, a
-    difference divided by one step instead of two, toe instead of bump steer; and says how
-    good the linear prediction is.
-    """
-    t = SENSITIVITY_TASK
-    ref = _sensitivity_reference()
-    g, bad = _number(derivative, "the derivative")
-    if bad is not None:
-        return bad
-    exact = ref["derivative"]
-    tol = t["rel_tol"] * abs(exact)
-    where = f"{t['output']} at travel {t['travel_mm']:g} mm per mm of {t['point']} {t['axis']}"
-    if abs(g - exact) > tol:
-        if abs(g + exact) <= tol:
-            return _wrong(f"your derivative {g:.5g} has the right size but the wrong sign.",
-                          "(value with the point moved UP - value moved DOWN) / (2 h): + means raising it "
-                          "raises the output.")
-        if abs(g - 2 * exact) <= 2 * tol or abs(g - 0.5 * exact) <= tol:
-            return _wrong(f"your derivative {g:.5g} is {g / exact:.2f} times the right one.",
-                          "a central difference divides by the whole distance between the two points, 2 h.")
-        if abs(g - ref["toe"]) <= t["rel_tol"] * abs(ref["toe"]):
-            return _wrong(f"your {g:.5g} is the derivative of toe_deg, not of the bump steer.",
-                          "difference the column bump_steer_deg_per_mm (deg of toe per mm of travel).")
-        return _wrong(f"your derivative {g:.5g} is not {where} (it is off by {abs(g - exact):.2g}).",
-                      "move only that coordinate, by +h and -h (h about 0.1 mm), re-solve at the same travel "
-                      "and rack, and divide the change by 2 h; or read it from dws_nb.sensitivity.")
-    m, bad = _number(move_mm, "the move")
-    if bad is not None:
-        return bad
-    want = -ref["value"] / exact
-    if abs(m - want) > t["move_rel_tol"] * abs(want):
-        if abs(m + want) <= t["move_rel_tol"] * abs(want):
-            return _wrong(f"your move {m:.4g} mm goes the wrong way: it doubles the bump steer instead of "
-                          "cancelling it.", "the move is -(bump steer) / derivative.")
-        return _wrong(f"your move {m:.4g} mm does not cancel the bump steer to first order.",
-                      "to first order the output changes by derivative x move: solve value + derivative x "
-                      "move = 0 for the move.")
-    after = _bump_steer_after(m)
-    return _right(
-        f"the derivative is {exact:.5f} (deg/mm) per mm (yours {g:.5f}) and the first-order move is "
-        f"{want:.3f} mm (yours {m:.3f}). Re-solved exactly with your move the bump steer at {t['travel_mm']:g} mm "
-        f"goes from {ref['value']:.5f} to {after:.6f} deg/mm: the linear prediction removes "
-        f"{100 * (1 - abs(after) / abs(ref['value'])):.1f} % of it, and the rest is the curvature of the "
-        "derivative itself. The derivative is negative: raising the rack end of the tie rod reduces the toe-in per "
-        "mm of bump here, so with the bump steer positive (toe-in in bump) the move is up. One pose is not a "
-        "curve: the same move changes the bump steer elsewhere too, and dws_nb.optimize balances the whole "
-        "travel range.")
