@@ -17,8 +17,9 @@ if TYPE_CHECKING:
 #: A loop closes when its gap is at most this (mm).
 CLOSE_TOL_MM = 1e-9
 
-# why a point failed (infeasible) or is singular
-_NONE, _UPPER, _TIE, _EXTREMUM = 0, 1, 2, 3
+# why a point failed (infeasible) or is singular, and what ends the reach at a rack:
+# a loop's toggle, an extremum of the travel, or the half turn of the lower arm (the search limit)
+_NONE, _UPPER, _TIE, _EXTREMUM, _HALF_TURN = 0, 1, 2, 3, 4
 
 
 # --------------------------------------------------------------------------------------
@@ -47,15 +48,24 @@ def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
     return u, gap, margin
 
 
-def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
-    """The pose at lower-arm angle ``theta`` (rad, 0 = design, + = bump) and ``rack`` (mm),
-    with velocities per unit rate of ``theta``; ``full`` adds the other points and the
-    rates per mm of travel."""
+def _upper(o, m: _Model, theta):
+    """The upper loop at lower-arm angle ``theta`` (rad): the lower arm's unit radial
+    direction ``u_l``, its outer joint ``L`` and velocity ``vL`` per unit rate of theta, and
+    the upper loop's ``u``, gap and margin (mm) as :func:`_circle_sphere` gives them.  The
+    upper loop does not depend on the rack."""
     ct, st = o.cos(theta), o.sin(theta)
     u_l = V.comb(ct, m.e1_l, st, m.e2_l)
     L = V.axpy(m.r_l, u_l, m.c_l)
     vL = V.scale(m.r_l, V.comb(-st, m.e1_l, ct, m.e2_l))
     u, gap_u, margin_u = _circle_sphere(o, m.c_u, m.k_u, m.r_u, L, m.l_ul, m.s_u)
+    return u_l, L, vL, u, gap_u, margin_u
+
+
+def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
+    """The pose at lower-arm angle ``theta`` (rad, 0 = design, + = bump) and ``rack`` (mm),
+    with velocities per unit rate of ``theta``; ``full`` adds the other points and the
+    rates per mm of travel."""
+    u_l, L, vL, u, gap_u, margin_u = _upper(o, m, theta)
     U = V.axpy(m.r_u, u, m.c_u)
     dUL = V.sub(U, L)
     l_ul = V.norm(o, dUL)

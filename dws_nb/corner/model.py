@@ -1,11 +1,11 @@
 """The hardpoint corner, prepared for solving: circles, branch signs, upright-local
-coordinates, the start table, and the solver's named tolerances.
+coordinates, the upper loop's interval, the cache of reaches per rack (:mod:`.reach`), and
+the solver's named tolerances.
 
 See :mod:`dws_nb.corner.solve` for the method."""
 
 from __future__ import annotations
 
-import bisect
 from dataclasses import dataclass, field
 import math
 import weakref
@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from .. import _ops as V
 from .kinematics import _kinematics
+from .reach import reach_at, upper_run
 
 if TYPE_CHECKING:
     from .design import Design
@@ -23,34 +24,24 @@ if TYPE_CHECKING:
 Array = NDArray[np.float64]
 
 
-Array = NDArray[np.float64]
-
-
 #: The travel target is met to this (mm): |W_z - W_z,design - travel_mm| <= it.
 TRAVEL_TOL_MM = 1e-9
+#: Near a toggle the travel goes like the square root of the lower arm's distance to it,
+#: so steeply that neighbouring floats of the angle may differ by more than TRAVEL_TOL_MM
+#: in travel; there (the root's bracket closed to a few floats) the target is met to this (mm).
+STEEP_TRAVEL_TOL_MM = 1e-6
 #: A closed loop is at a toggle (status ``singular``) when the length it must reach is
 #: within this of its shortest or longest reach (mm).
 TOGGLE_TOL_MM = 1e-6
 #: The wheel centre's vertical velocity (mm per rad of the lower arm) below which the
 #: travel is at an extremum and cannot drive the linkage.
 MIN_TRAVEL_RATE_MM_PER_RAD = 1e-9
-#: The safeguarded Newton iteration stops (unreachable) when its bracket on the lower
-#: arm's angle is narrower than this (rad) ...
-BRACKET_TOL_RAD = 1e-13
-#: ... or after this many steps (never reached in practice: bisection halves a 2 pi bracket
-#: to BRACKET_TOL_RAD in 46 steps).
-MAX_STEPS = 200
-#: Lower-arm angles tabulated (rad, over [-pi, pi]) at rack 0 for the starting guesses.
-TABLE_POINTS = 2401
-#: How far beyond the rack-0 run of the design's branch (rad of the lower arm) the travel
-#: root is searched at other racks.
-BRACKET_MARGIN_RAD = 0.1
-#: A travel root is accepted when the linkage closes and the travel rises with the lower
-#: arm's angle at these fractions of the way from the design angle to it (else the root
-#: lies beyond a fold of the travel, not connected to the design, and the search is redone
-#: short of the fold, at most MAX_FOLD_CHECKS times).
-FOLD_CHECK_FRACTIONS = (0.25, 0.5, 0.75)
-MAX_FOLD_CHECKS = 8
+#: The travel root's iteration (Newton, regula falsi inside the bracket) stops after this
+#: many steps (never reached in practice: a few suffice from the reach's samples).
+MAX_STEPS = 100
+#: A design must move at least this far (rad of the lower arm) about the design position at
+#: rack 0 before a loop toggles or the travel turns back.
+MIN_RUN_RAD = 2.0 * math.pi / 2400
 #: Below this sine the design's two roots of a loop are one (a toggle at the design position).
 MIN_ROOT_SINE = 1e-9
 #: Below this ratio of the wheel centre's vertical speed to the lower arm's outer joint's,
@@ -98,7 +89,8 @@ class _Model:
     radius: float
     W0: V.Vec
     C0: V.Vec  # design contact patch; the ground is z = C0_z
-    table: tuple = field(default=())  # theta_k, z_k, dtheta/dz_k (rack 0), bracket
+    upper: tuple = ()  # the upper loop's interval about the design angle (reach.upper_run)
+    reaches: dict = field(default_factory=dict)  # rack (mm) -> its reach (reach.reach), filled on use
 
     @property
     def design(self) -> Design:
@@ -175,54 +167,9 @@ def _prepare(d: Design) -> _Model:
             args["damper"] = (d.damper_outer_on, (float(np.dot(D0 - c, k)), float(np.dot(D0 - c, e1)),
                                                   float(np.dot(D0 - c, e2))))
     m = _Model(**args)
-    return _Model(**args, table=_start_table(m))
-
-
-def _start_table(m: _Model) -> tuple:
-    """At rack 0: the lower-arm angles of the design's branch where the linkage closes and
-    the wheel centre rises with theta (the run containing the design), their travel and
-    d theta / d travel, for Hermite starting guesses; and the bracket just outside the run."""
-    theta = np.linspace(-np.pi, np.pi, TABLE_POINTS)
-    theta[TABLE_POINTS // 2] = 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = _kinematics(V.ARRAY, m, theta, np.zeros_like(theta))
-    good = k["feasible"] & (k["vWz"] > MIN_TRAVEL_RATE_MM_PER_RAD)
-    i0 = TABLE_POINTS // 2
-    lo = i0
-    while lo > 0 and good[lo - 1]:
-        lo -= 1
-    hi = i0
-    while hi < TABLE_POINTS - 1 and good[hi + 1]:
-        hi += 1
-    if hi - lo < 2:
-        raise ValueError("invalid design: the linkage moves less than "
-                         f"{2 * np.pi / (TABLE_POINTS - 1):.2g} rad of the lower arm about the design position "
-                         "before a loop toggles or the travel turns back")
-    sl = slice(lo, hi + 1)
-    z = k["W"][2][sl] - m.W0[2]
-    th = theta[sl]
-    dth = 1.0 / k["vWz"][sl]
-    # the search may go a little beyond the rack-0 run: at another rack the travel turns back
-    # or the tie rod toggles a little later; not further, so that bisection cannot land on a
-    # part of the branch that is not connected to the design's
-    bracket = (max(float(theta[lo]) - BRACKET_MARGIN_RAD, -np.pi), min(float(theta[hi]) + BRACKET_MARGIN_RAD, np.pi))
-    return th, z, dth, bracket, th.tolist(), z.tolist(), dth.tolist()
-
-
-def _guess(o, m: _Model, travel):
-    """Starting lower-arm angle for a travel target: cubic Hermite inverse interpolation of
-    the rack-0 table (clamped to its ends)."""
-    th, z, dth, _, th_l, z_l, dth_l = m.table
-    if o.is_array:
-        j = np.clip(np.searchsorted(z, travel) - 1, 0, len(z) - 2)
-        z0, z1, t0, t1, s0, s1 = z[j], z[j + 1], th[j], th[j + 1], dth[j], dth[j + 1]
-        hz = z1 - z0
-        t = np.clip((travel - z0) / hz, 0.0, 1.0)
-    else:
-        j = min(max(bisect.bisect_left(z_l, travel) - 1, 0), len(z_l) - 2)
-        z0, z1, t0, t1, s0, s1 = z_l[j], z_l[j + 1], th_l[j], th_l[j + 1], dth_l[j], dth_l[j + 1]
-        hz = z1 - z0
-        t = min(max((travel - z0) / hz, 0.0), 1.0)
-    t2, t3 = t * t, t * t * t
-    return ((2 * t3 - 3 * t2 + 1) * t0 + (t3 - 2 * t2 + t) * hz * s0 + (-2 * t3 + 3 * t2) * t1
-            + (t3 - t2) * hz * s1)
+    m = _Model(**args, upper=upper_run(m))
+    r0 = reach_at(m, 0.0)
+    if not r0["theta_hi"] - r0["theta_lo"] >= MIN_RUN_RAD:
+        raise ValueError(f"invalid design: the linkage moves less than {MIN_RUN_RAD:.2g} rad of the lower arm about "
+                         "the design position before a loop toggles or the travel turns back")
+    return m

@@ -12,8 +12,9 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from .._status import STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .design import Design, POINT_NAMES, DAMPER_POINT_NAMES
-from .kinematics import _EXTREMUM, _TIE, _UPPER, _kinematics
-from .model import TOGGLE_TOL_MM, _Model, model
+from .kinematics import _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics
+from .model import MAX_STEPS, TOGGLE_TOL_MM, _Model, model
+from .reach import beyond
 
 Array = NDArray[np.float64]
 
@@ -161,17 +162,52 @@ def message_at(r: CornerPose, i: tuple) -> str:
             why = "the wheel centre's travel is at an extremum (it does not move vertically)"
         return f"Singular at {where}: {why}; rates per mm of travel are undefined."
     fail, reach, gap = int(info["fail"]), float(info["reach"]), float(info["gap"])
-    if math.isfinite(reach):
-        beyond = f"the target is {abs(travel - reach):.3g} mm beyond"
+    if "angle_in" in r._info:  # the pose at that angle: which loop does not close there, by how much
+        return f"Infeasible at {where}: {_loop_phrase(m, fail)}; it misses by {gap:.3g} mm."
+    if fail == _NONE:  # never seen: the root is bracketed inside the reach
+        return f"Infeasible at {where}: the travel root did not converge in {MAX_STEPS} steps."
+    other = beyond(m, rack, travel)
+    if other is None:
+        elsewhere = ""
+    else:
+        elsewhere = (f"; the design's assembly meets this travel only at a lower-arm angle of about "
+                     f"{other['theta']:.4f} rad, not connected to the design position at this rack: "
+                     + _obstacle(m, other, float(info["limit_theta"])))
+    if not math.isfinite(reach):  # nothing at this rack is connected to the design position
         if fail == _EXTREMUM:
-            k = _kinematics(V.SCALAR, m, float(info["limit_theta"]), rack)
-            loop, margin = ("upper loop", k["margin_u"]) if k["margin_u"] < k["margin_t"] else \
-                ("tie-rod loop", k["margin_t"])
-            limit = (f"Infeasible at {where}: out of reach; at this rack the wheel centre's travel is limited to "
-                     f"{reach:.3f} mm")
-            if margin <= TOGGLE_TOL_MM:  # the bracket closed on the toggle itself
-                return f"{limit}, where the {loop} reaches a toggle (its two assemblies merge); {beyond}."
-            return (f"{limit}, where it turns back (the nearer toggle there: the {loop}, {margin:.3g} mm from it); "
-                    f"{beyond}.")
-        return f"Infeasible at {where}: out of reach; beyond travel {reach:.3f} mm {_loop_phrase(m, fail)}; {beyond}."
-    return f"Infeasible at {where}: {_loop_phrase(m, fail)}; it misses by {gap:.3g} mm."
+            why = ("the travel does not rise with the lower arm at its design angle (it is at an extremum there), "
+                   "so travel cannot drive the linkage from the design position")
+        else:
+            why = (f"{_loop_phrase(m, fail)} with the lower arm at its design angle (it misses by {gap:.3g} mm), so "
+                   "no pose at this rack is connected to the design position")
+        return f"Infeasible at {where}: {why}{elsewhere}."
+    limit = f"at this rack the wheel centre's travel is limited to {reach:.3f} mm"
+    beyond_by = f"the target is {abs(travel - reach):.3g} mm beyond"
+    if fail == _EXTREMUM:
+        k = _kinematics(V.SCALAR, m, float(info["limit_theta"]), rack)
+        loop, margin = ("upper loop", k["margin_u"]) if k["margin_u"] < k["margin_t"] else \
+            ("tie-rod loop", k["margin_t"])
+        if margin <= TOGGLE_TOL_MM:  # the fold is at the toggle itself
+            limit += f", where the {loop} reaches a toggle (its two assemblies merge)"
+        else:
+            limit += f", where it turns back (the nearer toggle there: the {loop}, {margin:.3g} mm from it)"
+    elif fail == _HALF_TURN:
+        limit += (f", where the lower arm has turned half a turn ({math.pi:.4f} rad) from the design; the solver "
+                  "searches no further")
+    else:
+        loop = "upper loop" if fail == _UPPER else "tie-rod loop"
+        limit += f", where the {loop} reaches a toggle (its two assemblies merge; beyond it the loop cannot close)"
+    if other is None:
+        return f"Infeasible at {where}: out of reach; {limit}; {beyond_by}."
+    return f"Infeasible at {where}: not connected to the design position; {limit}; {beyond_by}{elsewhere}."
+
+
+def _obstacle(m: _Model, other: dict, end: float) -> str:
+    """What separates the reach from where the design's assembly meets the target."""
+    if other["gap"] is None:
+        at = f"at lower-arm angle {end:.4f} rad" if math.isfinite(end) else "at the design angle"
+        return (f"the travel turns back {at} and meets it again only beyond that fold (the linkage assembles all "
+                "the way, but travel cannot drive it there)")
+    a, b, loop = other["gap"]
+    name = "upper loop" if loop == _UPPER else "tie-rod loop"
+    return f"the linkage does not assemble between lower-arm angles {a:.4f} and {b:.4f} rad (the {name} cannot close there)"

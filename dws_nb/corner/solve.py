@@ -49,9 +49,9 @@ from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR
 from .design import Design
 from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _NONE, _TIE, _UPPER, _kinematics
 from .model import (
-    BRACKET_TOL_RAD, CHUNK, FOLD_CHECK_FRACTIONS, MAX_FOLD_CHECKS, MAX_STEPS, MIN_TRAVEL_RATE_MM_PER_RAD,
-    TOGGLE_TOL_MM, TRAVEL_TOL_MM, _guess, _Model, model,
+    CHUNK, MAX_STEPS, MIN_TRAVEL_RATE_MM_PER_RAD, STEEP_TRAVEL_TOL_MM, TOGGLE_TOL_MM, TRAVEL_TOL_MM, _Model, model,
 )
+from .reach import reach, reach_at
 from .result import CornerPose
 
 __all__ = ["solve", "solve_lca_angle"]
@@ -63,159 +63,121 @@ Array = NDArray[np.float64]
 # The travel root
 # --------------------------------------------------------------------------------------
 
+_EPS = np.finfo(float).eps
 
-def _search_scalar(m: _Model, travel: float, rack: float, x: float, a: float, b: float) -> dict:
-    """Safeguarded Newton on theta for one (travel, rack), from ``x`` inside the bracket
-    ``(a, b)``: the state the result and its message need."""
-    o = V.SCALAR
-    xf = ff = math.nan
-    fail, gap0 = _NONE, math.nan
-    for step in range(MAX_STEPS):
-        k = _kinematics(o, m, x, rack)
-        f = k["W"][2] - m.W0[2] - travel
-        mono = k["feasible"] and k["vWz"] > MIN_TRAVEL_RATE_MM_PER_RAD
-        if k["feasible"] and abs(f) <= TRAVEL_TOL_MM:
-            polish = x - f / k["vWz"] if mono else x
-            return {"theta": polish, "theta_met": x, "converged": True, "rising": mono, "fail": _NONE,
-                    "reach": math.nan, "gap": math.nan, "limit_theta": math.nan}
-        if step == 0:
-            gap0 = k["gap_u"] if k["gap_u"] > CLOSE_TOL_MM else k["gap_t"]
-        if mono:
-            xf, ff = x, f
-            if f < 0.0:
-                a = x
-            else:
-                b = x
-            newton = x - f / k["vWz"]
-        else:  # beyond the end of the design's run: shrink towards the last good angle
-            fail = (_UPPER if k["gap_u"] > CLOSE_TOL_MM else _TIE) if not k["feasible"] else _EXTREMUM
-            ref = xf if xf == xf else 0.0
-            if x > ref:
-                b = x
-            else:
-                a = x
-            newton = math.nan
-        x = newton if a < newton < b else 0.5 * (a + b)
-        if b - a <= BRACKET_TOL_RAD:
-            break
-    return {"theta": math.nan, "theta_met": math.nan, "converged": False, "rising": False, "fail": fail,
-            "reach": ff + travel, "gap": gap0, "limit_theta": xf}
+
+def _out_of_reach(o, travel, R):
+    """Where the travel target lies outside the reach ``R`` (its row, or rows per element):
+    the failure kind, the travel and the angle where the reach ends on the target's side."""
+    above = travel > R["travel_hi"]
+    empty = o.or_(R["empty"], o.not_(R["travel_lo"] == R["travel_lo"]))
+    out = o.or_(empty, o.and_(above, travel - R["travel_hi"] > TRAVEL_TOL_MM),
+                o.and_(o.not_(above), R["travel_lo"] - travel > TRAVEL_TOL_MM))
+    fail = o.where(empty, R["empty_kind"], o.where(above, R["kind_hi"], R["kind_lo"]))
+    reach = o.where(empty, math.nan, o.where(above, R["travel_hi"], R["travel_lo"]))
+    limit = o.where(empty, math.nan, o.where(above, R["theta_hi"], R["theta_lo"]))
+    return out, fail, reach, limit
+
+
+def _guess(o, travel, T0, T1, th0, th1, s0, s1):
+    """The starting angle in the sample cell ``[th0, th1]`` (travels ``T0 <= travel <= T1``,
+    d theta / d travel ``s0``, ``s1``): cubic Hermite inverse interpolation, linear where a
+    slope is undefined (a fold of the travel at an end of the reach)."""
+    h = T1 - T0
+    t = o.minimum(o.maximum(o.div(travel - T0, h, 0.0), 0.0), 1.0)
+    t2 = t * t
+    t3 = t2 * t
+    herm = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + t) * h * s0 + (-2 * t3 + 3 * t2) * th1 + (t3 - t2) * h * s1
+    herm = o.minimum(o.maximum(herm, th0), th1)
+    return o.where(o.and_(s0 == s0, s1 == s1), herm, th0 + t * (th1 - th0))
+
+
+def _step(o, x, k: dict, target_z, a, b):
+    """One step of the safeguarded Newton iteration at ``x`` (the pose ``k`` there) towards
+    the wheel centre's height ``target_z`` inside the bracket ``(a, b)``: (met, polished
+    angle, next angle, a, b).  Inside the reach the linkage closes; a point that does not
+    (within round-off of an end) counts as beyond the nearer end (the reach contains 0)."""
+    f = k["W"][2] - target_z
+    feas = k["feasible"]
+    f = o.where(feas, f, o.where(x < 0.0, -1.0, 1.0))
+    low = f < 0.0
+    a, b = o.where(low, x, a), o.where(low, b, x)
+    vz = k["vWz"]
+    rising = o.and_(feas, vz > MIN_TRAVEL_RATE_MM_PER_RAD)
+    newton = x - o.div(f, o.where(rising, vz, 0.0), math.nan)
+    steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
+    met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
+    polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM), newton, x)
+    nxt = o.where(o.and_(newton > a, newton < b), newton, 0.5 * (a + b))
+    return met, polish, nxt, a, b
+
+
+def _info_out(fail, reach, limit, gap) -> dict:
+    return {"theta": math.nan, "theta_met": math.nan, "converged": False, "fail": fail, "reach": reach,
+            "gap": gap, "limit_theta": limit}
 
 
 def _root_scalar(m: _Model, travel: float, rack: float) -> dict:
-    """The travel root on the run of the design's branch connected to the design angle."""
-    a, b = m.table[3]
-    x = _guess(V.SCALAR, m, travel)
-    for _ in range(MAX_FOLD_CHECKS):
-        r = _search_scalar(m, travel, rack, x, a, b)
-        # the root found, or the limit of reach, must be connected to the design angle
-        end = r["theta_met"] if r["converged"] else r["limit_theta"]
-        if end != end:
-            return r
-        bound = _fold(V.SCALAR, m, end, rack, r["rising"] or not r["converged"])
-        if bound != bound:
-            return r
-        # it lies beyond a fold or a gap (the travel turns back or a loop opens between the
-        # design angle and it): search again short of it
-        a, b = (a, bound) if bound > 0.0 else (bound, b)
-        x = 0.5 * bound
-    return r
-
-
-def _fold(o, m: _Model, theta, rack, rising):
-    """The innermost of FOLD_CHECK_FRACTIONS * theta where the linkage does not close or the
-    travel does not rise with theta (NaN where there is none, and theta itself is rising).
-
-    At rack 0 inside the tabulated run of the design's branch there is nothing to check:
-    the table is that run (NaN at once)."""
-    bound = o.where(rising, math.nan, theta)  # a root where the travel falls is beyond a fold itself
-    th = m.table[0]
-    known = o.and_(rack == 0.0, theta >= th[0], theta <= th[-1], rising)
-    if not o.is_array and known:
-        return math.nan
-    if o.is_array and known.all():
-        return bound
-    for frac in FOLD_CHECK_FRACTIONS[::-1]:
-        t = theta * frac
-        k = _kinematics(o, m, t, rack)
-        bad = o.and_(o.not_(o.and_(k["feasible"], k["vWz"] > MIN_TRAVEL_RATE_MM_PER_RAD)), o.not_(known))
-        bound = o.where(bad, t, bound)
-    return bound
-
-
-def _search_array(m: _Model, travel: Array, rack: Array, x: Array, a: Array, b: Array) -> dict:
-    """The same iteration on 1-D arrays, iterating only on the unconverged elements."""
-    o = V.ARRAY
-    n = travel.size
-    x, a, b = x.copy(), a.copy(), b.copy()
-    xf = np.full(n, np.nan)
-    ff = np.full(n, np.nan)
-    fail = np.zeros(n, np.int8)
-    gap0 = np.full(n, np.nan)
-    done = np.zeros(n, bool)
-    rising = np.zeros(n, bool)
-    polish = np.full(n, np.nan)
-    idx = np.arange(n)
-    for step in range(MAX_STEPS):
-        xa, ra, ta = x[idx], rack[idx], travel[idx]
-        k = _kinematics(o, m, xa, ra)
-        f = k["W"][2] - m.W0[2] - ta
-        feas = k["feasible"]
-        good = feas & (np.abs(f) <= TRAVEL_TOL_MM)
-        done[idx[good]] = True
-        if step == 0:
-            gap0 = np.where(k["gap_u"] > CLOSE_TOL_MM, k["gap_u"], k["gap_t"])
-        vWz = k["vWz"]
-        mono = feas & (vWz > MIN_TRAVEL_RATE_MM_PER_RAD)
-        rising[idx[good]] = mono[good]
-        xf[idx[mono]] = xa[mono]
-        ff[idx[mono]] = f[mono]
-        bad = ~mono
-        fail[idx[bad]] = np.where(feas[bad], _EXTREMUM, np.where(k["gap_u"][bad] > CLOSE_TOL_MM, _UPPER, _TIE))
-        ref = xf[idx]
-        ref = np.where(np.isfinite(ref), ref, 0.0)
-        aa = np.where((mono & (f < 0.0)) | (bad & (xa <= ref)), xa, a[idx])
-        bb = np.where((mono & (f >= 0.0)) | (bad & (xa > ref)), xa, b[idx])
-        newton = xa - f / np.where(mono, vWz, 1.0)
-        polish[idx[good]] = np.where(mono[good], newton[good], xa[good])
-        use = mono & (newton > aa) & (newton < bb)
-        a[idx] = aa
-        b[idx] = bb
-        x[idx] = np.where(good, xa, np.where(use, newton, 0.5 * (aa + bb)))
-        keep = ~good & (bb - aa > BRACKET_TOL_RAD)
-        idx = idx[keep]
-        if idx.size == 0:
-            break
-    return {"theta": np.where(done, polish, np.nan), "theta_met": np.where(done, x, np.nan), "converged": done,
-            "rising": rising, "fail": np.where(done, _NONE, fail),
-            "reach": np.where(done, np.nan, ff + travel), "gap": np.where(done, np.nan, gap0),
-            "limit_theta": np.where(done, np.nan, xf)}
+    """The travel root on the reach at this rack, or why there is none."""
+    o = V.SCALAR
+    R = reach_at(m, rack)
+    out, fail, reach, limit = _out_of_reach(o, travel, R)
+    if out:
+        return _info_out(int(fail), float(reach), float(limit), float(R["gap0"]) if R["empty"] else math.nan)
+    KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
+    c = min(max(int(np.searchsorted(KT, travel, side="right")) - 1, 0), KT.size - 2)
+    a, b = float(KTh[c]), float(KTh[c + 1])
+    x = _guess(o, travel, float(KT[c]), float(KT[c + 1]), a, b, float(KS[c]), float(KS[c + 1]))
+    for _ in range(MAX_STEPS):
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, rack), m.W0[2] + travel, a, b)
+        if met:
+            return {"theta": polish, "theta_met": x, "converged": True, "fail": _NONE, "reach": math.nan,
+                    "gap": math.nan, "limit_theta": math.nan}
+        x = nxt
+    return _info_out(_NONE, math.nan, math.nan, math.nan)
 
 
 def _root_array(m: _Model, travel: Array, rack: Array) -> dict:
-    """:func:`_root_scalar` on 1-D arrays."""
-    lo, hi = m.table[3]
-    a, b = np.full(travel.size, lo), np.full(travel.size, hi)
-    r = _search_array(m, travel, rack, _guess(V.ARRAY, m, travel), a, b)
-    todo = np.flatnonzero(r["converged"] | np.isfinite(r["limit_theta"]))
-    for _ in range(MAX_FOLD_CHECKS):
-        if not todo.size:
+    """:func:`_root_scalar` on 1-D arrays: the reach once per distinct rack, then the
+    iteration on the elements inside it, only on those not yet met."""
+    o = V.ARRAY
+    n = travel.size
+    if n == 0:
+        return _info_out(np.zeros(0, np.int8), *(np.zeros(0),) * 3) | {"theta": np.zeros(0), "theta_met": np.zeros(0),
+                                                                          "converged": np.zeros(0, bool)}
+    uniq, inv = np.unique(rack, return_inverse=True)
+    Rr = reach(m, uniq)
+    R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
+                                       "empty", "empty_kind", "gap0")}
+    out, fail, reach_t, limit = _out_of_reach(o, travel, R)
+    info = {"theta": np.full(n, np.nan), "theta_met": np.full(n, np.nan), "converged": np.zeros(n, bool),
+            "fail": np.where(out, fail, _NONE).astype(np.int8), "reach": np.where(out, reach_t, np.nan),
+            "gap": np.where(out & R["empty"], R["gap0"], np.nan), "limit_theta": np.where(out, limit, np.nan)}
+    idx = np.flatnonzero(~out)
+    if not idx.size:
+        return info
+    KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
+    row, t, r = inv[idx], travel[idx], rack[idx]
+    lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
+    while True:  # per element, the sample cell of its target: KT[lo] <= t < KT[hi]
+        wide = hi - lo > 1
+        if not wide.any():
             break
-        conv = r["converged"][todo]
-        end = np.where(conv, r["theta_met"][todo], r["limit_theta"][todo])
-        bound = _fold(V.ARRAY, m, end, rack[todo], r["rising"][todo] | ~conv)
-        again = np.isfinite(bound)
-        todo, bound = todo[again], bound[again]
-        if not todo.size:
+        mid = (lo + hi) // 2
+        go = KT[row, mid] <= t
+        lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
+    c = np.minimum(lo, KT.shape[1] - 2)
+    a, b = KTh[row, c], KTh[row, c + 1]
+    x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
+    for _ in range(MAX_STEPS):
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, r), m.W0[2] + t, a, b)
+        done = idx[met]
+        info["theta"][done], info["theta_met"][done], info["converged"][done] = polish[met], x[met], True
+        keep = ~met
+        if not keep.any():
             break
-        a[todo] = np.where(bound > 0.0, a[todo], bound)
-        b[todo] = np.where(bound > 0.0, bound, b[todo])
-        sub = _search_array(m, travel[todo], rack[todo], 0.5 * bound, a[todo], b[todo])
-        for key, v in sub.items():
-            r[key][todo] = v
-        todo = todo[sub["converged"] | np.isfinite(sub["limit_theta"])]
-    return r
-
+        idx, t, r, x, a, b = idx[keep], t[keep], r[keep], nxt[keep], a[keep], b[keep]
+    return info
 
 
 def _model(design: Design) -> _Model:

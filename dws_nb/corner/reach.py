@@ -1,0 +1,401 @@
+"""The corner's reach at a rack: the lower-arm interval connected to the design angle on
+which the linkage assembles on the design's branch and travel drives it, found exactly.
+
+At rack ``r`` travel drives the linkage from the design position (lower-arm angle
+theta = 0) outwards for as long as
+
+1. the upper loop closes: its margin to a toggle ``m_u(theta) > 0`` (mm; it does not
+   depend on the rack);
+2. the tie-rod loop closes: ``m_t(theta, r) > 0``;
+3. the travel rises with theta: ``vWz(theta, r) > 0``;
+
+(at most half a turn of the lower arm, :data:`MAX_LCA_ANGLE_RAD`, each way).  The reach
+is the largest interval ``[theta_lo, theta_hi]`` containing 0 on which all three hold;
+every travel between the travels at its ends is met exactly once on it, and no other
+travel is (at this rack, from the design position).  Each end is a root of one of the
+three, found by sampling then bracketing:
+
+- the upper loop's interval ``[E_lo, E_hi]`` about 0, on a uniform grid of theta, once per
+  design;
+- per rack and side, samples at ``theta = E (1 - (1 - xi)^2)``, ``xi = j / n``: uniform in
+  ``sqrt(E - theta)`` near ``E``, where the pose goes like the square root of the distance
+  to the upper loop's toggle, so that in ``xi`` every quantity is smooth up to ``E``;
+- the first sample where a condition fails brackets an end; a local minimum of ``m_t`` or
+  of the travel rate between samples whose parabola dips towards zero (a loop that opens
+  and closes again, or a fold of the travel, between two samples) is refined by
+  successive parabolic steps and, if it crosses zero, brackets an earlier end;
+- the end is the root of its condition in the bracket, by Illinois regula falsi in
+  ``xi`` to :data:`REACH_TOL_XI`, on the side where the condition still holds.
+
+The samples inside the reach also serve as the travel root's table of starting guesses
+(:mod:`dws_nb.corner.solve`).  A reach is cached per (design, rack) in the prepared model;
+many racks are computed at once, vectorised.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _ops as V
+from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _upper
+
+if TYPE_CHECKING:
+    from .model import _Model
+
+Array = NDArray[np.float64]
+
+#: The reach is searched at most this far from the design each way (rad of the lower arm):
+#: half a turn.
+MAX_LCA_ANGLE_RAD = math.pi
+#: Sample cells per side (0 -> E) per rack: each side costs SIDE_CELLS + 2 poses.
+SIDE_CELLS = 96
+#: Sample cells of the upper loop's margin over [-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD] (once per design).
+UPPER_CELLS = 720
+#: The travel rate at the side's end E is sampled this close to it in xi (at E itself, an
+#: upper toggle, it is undefined).
+XI_NEAR_END = 1e-6
+#: An end is located to this (in xi, 0..1 per side; about 3e-16 rad times E).
+REACH_TOL_XI = 1e-15
+#: Illinois steps per end (superlinear: ~10 suffice from a sample cell).
+ROOT_STEPS = 80
+#: A local minimum of a sampled condition is refined when the parabola through it and its
+#: neighbours dips below this fraction of its value...
+DIP_FRACTION = 0.5
+#: ... by at most this many successive parabolic steps.
+DIP_STEPS = 12
+#: Problems solved one by one in Python floats below this count (a numpy call costs as
+#: much as ~20 scalar poses).
+SCALAR_BELOW = 12
+#: Reaches cached per design (racks); the cache is emptied when full.
+CACHE_RACKS = 4096
+#: Racks whose reaches are sampled in one vectorised block.
+RACK_BLOCK = 128
+
+
+def _theta(E, xi):
+    """The lower-arm angle at ``xi`` on the side ending at ``E`` (scalars or arrays)."""
+    return E * (1.0 - (1.0 - xi) * (1.0 - xi))
+
+
+def _condition(o, m: _Model, kind: int, E, rack, xi):
+    """The condition ``kind`` at ``xi`` of side ``E``: the upper loop's margin (mm), the
+    tie-rod loop's margin (mm), or the travel rate d travel / d xi (mm, > 0 = rising)."""
+    th = _theta(E, xi)
+    if kind == _UPPER:
+        return _upper(o, m, th)[5]
+    k = _kinematics(o, m, th, rack)
+    if kind == _TIE:
+        return k["margin_t"]
+    return k["vWz"] * (2.0 * abs(E) * (1.0 - xi))
+
+
+def _batch(m: _Model, kind: int, E: Array, rack: Array, step, *args: Array):
+    """Run ``step(o, g, *args)`` for each problem (``g(xi)`` is its condition), element by
+    element in Python floats when they are few, else vectorised; the results as arrays."""
+    n = E.size
+    if n == 0:
+        return ()
+    if n < SCALAR_BELOW:
+        o = V.SCALAR
+        outs = [step(o, lambda xi, i=i: _condition(o, m, kind, float(E[i]), float(rack[i]), xi),
+                     *(float(a[i]) for a in args)) for i in range(n)]
+        return tuple(np.array(c) for c in zip(*outs))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return step(V.ARRAY, lambda xi: _condition(V.ARRAY, m, kind, E, rack, xi), *args)
+
+
+def _illinois(o, g, a, b, ga, gb):
+    """A root of ``g`` between ``a`` and ``b`` where ``ga > 0 >= gb``: the point on the
+    side where ``g > 0`` within :data:`REACH_TOL_XI` of it, and ``g`` there."""
+    last = 0  # which side moved last: +1 a, -1 b
+    for _ in range(ROOT_STEPS):
+        denom = ga - gb
+        c = o.div(a * gb - b * ga, -denom, math.nan)
+        lo, hi = o.minimum(a, b), o.maximum(a, b)
+        inside = o.and_(c > lo, c < hi)
+        c = o.where(inside, c, 0.5 * (a + b))
+        gc = g(c)
+        pos = gc > 0.0
+        a, ga, gb = o.where(pos, c, a), o.where(pos, gc, ga), o.where(o.and_(pos, last == 1), 0.5 * gb, gb)
+        neg = o.not_(pos)
+        b, gb, ga = o.where(neg, c, b), o.where(neg, gc, gb), o.where(o.and_(neg, last == -1), 0.5 * ga, ga)
+        last = o.where(pos, 1, -1)
+        done = abs(b - a) <= REACH_TOL_XI
+        if (done.all() if o.is_array else done):
+            break
+    return a, ga
+
+
+def _dip(o, g, a, x, b, fa, fx, fb):
+    """Successive parabolic steps towards the minimum of ``g`` bracketed by ``a < x < b``
+    (``fx <= fa, fb``), stopping where ``g <= 0``: (found, where)."""
+    found = fx <= 0.0
+    for _ in range(DIP_STEPS):
+        p, q = (x - a) * (fx - fb), (x - b) * (fx - fa)
+        u = x - 0.5 * o.div((x - a) * p - (x - b) * q, p - q, math.nan)
+        gold = o.where(x - a > b - x, x - 0.381966 * (x - a), x + 0.381966 * (b - x))
+        u = o.where(o.and_(u > a, u < b, abs(u - x) > REACH_TOL_XI), u, gold)
+        fu = g(u)
+        found_now = o.and_(o.not_(found), fu <= 0.0)
+        # keep the bracket around the lowest point
+        better = fu < fx
+        left = u < x
+        a2 = o.where(better, o.where(left, a, x), o.where(left, u, a))
+        b2 = o.where(better, o.where(left, x, b), o.where(left, b, u))
+        fa2 = o.where(better, o.where(left, fa, fx), o.where(left, fu, fa))
+        fb2 = o.where(better, o.where(left, fx, fb), o.where(left, fb, fu))
+        x, fx = o.where(better, u, x), o.where(better, fu, fx)
+        a, b, fa, fb = a2, b2, fa2, fb2
+        found = o.or_(found, found_now)
+        if (found.all() if o.is_array else found):
+            break
+    return found, x
+
+
+def upper_run(m: _Model) -> tuple[float, float, int, int]:
+    """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
+    each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
+    th = np.linspace(-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD, UPPER_CELLS + 1)
+    i0 = UPPER_CELLS // 2
+    th[i0] = 0.0
+    mu = _upper(V.ARRAY, m, th)[5]
+    ends = []
+    for E, cols in ((MAX_LCA_ANGLE_RAD, range(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, range(i0, -1, -1))):
+        cols = np.array(cols)
+        xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / E, 0.0, 1.0))  # the side's xi of each sample
+        f = mu[cols]
+        bad = np.flatnonzero(~(f > 0.0))
+        first = int(bad[0]) if bad.size else f.size
+        cand = _dip_candidates(f[None, :], first)[0]
+        o = V.SCALAR
+        g = lambda x, E=E: _condition(o, m, _UPPER, E, 0.0, x)  # noqa: E731
+        for j in np.flatnonzero(cand):
+            found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1])
+            if found:
+                first, xb, gb = j, x, g(x)
+                break
+        else:
+            if first < f.size:
+                xb, gb = xi[first], f[first]
+        if first == f.size:
+            ends.append((E, _HALF_TURN))
+            continue
+        xe, _ = _illinois(o, g, float(xi[first - 1]), float(xb), float(f[first - 1]), float(gb))
+        ends.append((float(_theta(E, xe)), _UPPER))
+    (e_hi, k_hi), (e_lo, k_lo) = ends
+    return e_lo, e_hi, k_lo, k_hi
+
+
+def _dip_candidates(f: Array, first) -> Array:
+    """Samples (rows x columns) that are a local minimum before the first failing one
+    (``first`` per row) and whose parabola through the neighbours dips towards zero."""
+    fa, fm, fb = f[:, :-2], f[:, 1:-1], f[:, 2:]
+    curv = fa - 2.0 * fm + fb
+    with np.errstate(divide="ignore", invalid="ignore"):
+        low = fm - np.where(curv > 0.0, (fb - fa) ** 2 / (8.0 * curv), 0.0)
+    cols = np.arange(1, f.shape[1] - 1)
+    cand = (fm <= fa) & (fm <= fb) & (low < DIP_FRACTION * fm) & (cols[None, :] + 1 < np.reshape(first, (-1, 1)))
+    return np.pad(cand, ((0, 0), (1, 1)))
+
+
+def _side(m: _Model, E: float, kind_E: int, racks: Array) -> dict:
+    """One side (0 -> E) of the reach at each rack: the end (theta, kind, travel) and the
+    samples up to it (theta, travel, d theta / d travel), clamped to the end beyond it."""
+    n = SIDE_CELLS
+    nr = racks.size
+    xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
+    th = _theta(E, xi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = _kinematics(V.ARRAY, m, np.tile(th, nr), np.repeat(racks, xi.size))
+    shape = (nr, xi.size)
+    mt, vz, gu = (np.reshape(k[key], shape) for key in ("margin_t", "vWz", "gap_u"))
+    tr = np.reshape(k["W"][2], shape) - m.W0[2]
+    fv = vz * (2.0 * abs(E) * (1.0 - xi))
+    fv[:, n] = fv[:, n + 1]  # at E itself (an upper toggle) the rate is undefined: just inside it
+    mt, vz, gu, tr, fv = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1]
+    xi = xi[:-1]
+    ok = (mt > 0.0) & (fv > 0.0) & (gu <= CLOSE_TOL_MM)
+    first = np.where(ok.all(axis=1), n + 1, np.argmin(ok, axis=1))
+    # a bracket [a, b] on xi per row with its condition's values, and which condition
+    rows = np.arange(nr)
+    fc = np.minimum(first, n)
+    kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE,
+                                                np.where(gu[rows, fc] > CLOSE_TOL_MM, _UPPER, _EXTREMUM)))
+    a, b = xi[np.maximum(fc - 1, 0)], xi[fc]
+    val = {_TIE: mt, _EXTREMUM: fv}
+    ga = np.where(kind == _TIE, mt[rows, np.maximum(fc - 1, 0)], fv[rows, np.maximum(fc - 1, 0)])
+    gb = np.where(kind == _TIE, mt[rows, fc], fv[rows, fc])
+    # a loop that opens and closes again, or a fold, between two samples before the first failure
+    for ck in (_TIE, _EXTREMUM):
+        cand = _dip_candidates(val[ck], first)
+        r, j = np.nonzero(cand)
+        if r.size:
+            f = val[ck]
+            found, x = _batch(m, ck, np.full(r.size, E), racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
+                              f[r, j - 1], f[r, j], f[r, j + 1])
+            for ri, ji, xx in zip(r[found], j[found], x[found]):  # the earliest per row
+                if ji < first[ri]:
+                    first[ri], kind[ri], a[ri], b[ri], ga[ri] = ji, ck, xi[ji - 1], xx, f[ri, ji - 1]
+                    gb[ri] = _condition(V.SCALAR, m, ck, E, float(racks[ri]), float(xx))
+    # the ends: roots of their conditions in the brackets
+    fc = np.minimum(first, n)
+    xe = np.ones(nr)
+    empty = first == 0
+    for ck in (_TIE, _EXTREMUM, _UPPER):
+        sel = np.flatnonzero((kind == ck) & (first <= n) & ~empty)
+        if not sel.size:
+            continue
+        if ck == _UPPER:
+            ga[sel] = _batch(m, _UPPER, np.full(sel.size, E), racks[sel], lambda o, g, x: (g(x),), a[sel])[0]
+            gb[sel] = _batch(m, _UPPER, np.full(sel.size, E), racks[sel], lambda o, g, x: (g(x),), b[sel])[0]
+        xe[sel] = _batch(m, ck, np.full(sel.size, E), racks[sel], _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
+        if ck == _TIE:  # the travel may turn back before the tie rod toggles
+            rate = _batch(m, _EXTREMUM, np.full(sel.size, E), racks[sel], lambda o, g, x: (g(x),), xe[sel])[0]
+            fold = sel[~(rate > 0.0)]
+            if fold.size:
+                kind[fold] = _EXTREMUM
+                xe[fold] = _batch(m, _EXTREMUM, np.full(fold.size, E), racks[fold], _illinois, a[fold], xe[fold],
+                                  fv[fold, np.maximum(fc[fold] - 1, 0)], rate[~(rate > 0.0)])[0]
+    xe[empty] = 0.0
+    th_end = _theta(E, xe)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ke = _kinematics(V.ARRAY, m, th_end, racks)
+    tr_end = ke["W"][2] - m.W0[2]
+    slope_end = np.where(kind == _HALF_TURN, 1.0 / ke["vWz"], np.where(kind == _EXTREMUM, np.nan, 0.0))
+    # the samples up to the end, the end repeated beyond it
+    last = np.where(first > n, n, first)
+    keep = np.arange(n + 1)[None, :] < last[:, None]
+    with np.errstate(divide="ignore"):
+        slope = 1.0 / vz
+    return {"theta": th_end, "kind": np.where(empty, _NONE, kind), "travel": np.where(empty, np.nan, tr_end),
+            "knot_theta": np.where(keep, th[None, :n + 1], th_end[:, None]),
+            "knot_travel": np.where(keep, tr, tr_end[:, None]),
+            "knot_slope": np.where(keep, slope, slope_end[:, None]),
+            "empty": empty, "gap0": np.where(gu[:, 0] > CLOSE_TOL_MM, gu[:, 0], np.maximum(-mt[:, 0], 0.0)),
+            "empty_kind": np.where(gu[:, 0] > CLOSE_TOL_MM, _UPPER, np.where(~(mt[:, 0] > 0.0), _TIE, _EXTREMUM))}
+
+
+#: The keys of one rack's reach (see :func:`reach`).
+_ROW_KEYS = ("theta_lo", "theta_hi", "travel_lo", "travel_hi", "kind_lo", "kind_hi", "empty", "empty_kind", "gap0",
+             "knot_theta", "knot_travel", "knot_slope")
+
+
+def _compute(m: _Model, racks: Array) -> dict:
+    """The reach at each of ``racks`` (1-D), vectorised: arrays with a leading rack axis."""
+    e_lo, e_hi, k_lo, k_hi = m.upper
+    hi = _side(m, e_hi, k_hi, racks)
+    lo = _side(m, e_lo, k_lo, racks)
+    rev = lambda a: a[:, :0:-1]  # noqa: E731  the low side outwards-in, without its design sample
+    return {"theta_lo": lo["theta"], "theta_hi": hi["theta"], "travel_lo": lo["travel"], "travel_hi": hi["travel"],
+            "kind_lo": lo["kind"], "kind_hi": hi["kind"], "empty": hi["empty"], "empty_kind": hi["empty_kind"],
+            "gap0": hi["gap0"],
+            **{k: np.concatenate([rev(lo[k]), hi[k]], axis=1) for k in ("knot_theta", "knot_travel", "knot_slope")}}
+
+
+def reach(m: _Model, racks: Array) -> dict:
+    """The reach at each of ``racks`` (1-D, mm), from the model's cache or computed
+    (vectorised) and cached: a dict of arrays with a leading rack axis,
+
+    ``theta_lo, theta_hi`` : the ends (rad of the lower arm), ``travel_lo, travel_hi``
+    their travels (mm; NaN where the reach is empty), ``kind_lo, kind_hi`` what ends it
+    (``_UPPER``/``_TIE`` toggle, ``_EXTREMUM`` of the travel, ``_HALF_TURN``), ``empty``
+    where the linkage does not assemble, or travel does not drive it, at the design angle
+    (``empty_kind`` says which, ``gap0`` by how much a loop misses there, mm), and the
+    samples ``knot_theta, knot_travel, knot_slope`` (d theta / d travel) ``(racks, K)``, in
+    increasing theta and travel, clamped to the ends.
+    """
+    cache = m.reaches
+    missing = [r for r in dict.fromkeys(racks.tolist()) if r not in cache]
+    if len(cache) + len(missing) > CACHE_RACKS:
+        cache.clear()
+    for lo in range(0, len(missing), RACK_BLOCK):
+        block = np.array(missing[lo:lo + RACK_BLOCK])
+        rows = _compute(m, block)
+        for i, r in enumerate(block.tolist()):
+            cache[r] = {k: rows[k][i] for k in _ROW_KEYS}
+    got = [cache[r] for r in racks.tolist()]
+    return {k: np.array([g[k] for g in got]) for k in _ROW_KEYS}
+
+
+def reach_at(m: _Model, rack: float) -> dict:
+    """:func:`reach` at one rack: the row (floats, ints and 1-D arrays), cached."""
+    row = m.reaches.get(rack)
+    if row is None:
+        reach(m, np.array([rack]))
+        row = m.reaches[rack]
+    return row
+
+
+# --------------------------------------------------------------------------------------
+# Beyond the reach: for the messages of targets it does not contain
+# --------------------------------------------------------------------------------------
+
+#: Samples of the design's branch over [-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD] at a rack,
+#: to tell whether it meets a target beyond the reach (messages only).
+SCAN_POINTS = 4001
+#: Bisection steps on an edge of a span where the linkage does not assemble (messages only).
+EDGE_STEPS = 50
+
+
+def _scan(m: _Model, rack: float) -> tuple[Array, Array, Array]:
+    """The design's branch at this rack, sampled (cached with the rack's reach): angles,
+    whether the linkage assembles, travels."""
+    row = reach_at(m, rack)
+    if "scan" not in row:
+        th = np.linspace(-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD, SCAN_POINTS)
+        th[SCAN_POINTS // 2] = 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = _kinematics(V.ARRAY, m, th, np.full(th.size, rack))
+        row["scan"] = (th, k["feasible"], k["W"][2] - m.W0[2])
+    return row["scan"]
+
+
+def _edge(m: _Model, rack: float, good: float, bad: float) -> float:
+    """Where the linkage stops assembling between ``good`` (assembles) and ``bad`` (does not)."""
+    for _ in range(EDGE_STEPS):
+        mid = 0.5 * (good + bad)
+        if _kinematics(V.SCALAR, m, mid, rack)["feasible"]:
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+def beyond(m: _Model, rack: float, travel: float) -> dict | None:
+    """Whether the design's branch meets ``travel`` at this rack outside the reach: None, or
+    ``theta`` (about where, rad), and what lies between the reach and it: ``gap`` (the
+    angles where the linkage stops and starts assembling again, the loop that does not close
+    half-way) or None (the linkage assembles all the way; the travel turns back first)."""
+    row = reach_at(m, rack)
+    th, feas, tr = _scan(m, rack)
+    lo, hi = row["theta_lo"], row["theta_hi"]
+    both = feas[:-1] & feas[1:]
+    with np.errstate(invalid="ignore"):
+        cross = both & ((tr[:-1] - travel) * (tr[1:] - travel) <= 0.0)
+    outside = (th[1:] > hi) | (th[:-1] < lo) if not row["empty"] else np.ones(th.size - 1, bool)
+    cells = np.flatnonzero(cross & outside)
+    if not cells.size:
+        return None
+    j = cells[np.argmin(np.abs(th[cells]))]
+    t0, t1 = tr[j], tr[j + 1]
+    theta = float(th[j] + (th[j + 1] - th[j]) * ((travel - t0) / (t1 - t0) if t1 != t0 else 0.0))
+    start = hi if theta > 0 else lo
+    span = (th > min(start, theta)) & (th < max(start, theta))
+    off = np.flatnonzero(span & ~feas)
+    if not off.size:
+        return {"theta": theta, "gap": None}
+    # the first span where the linkage does not assemble, outwards from the reach: its edges
+    step = 1 if theta > 0 else -1
+    i0 = off[0] if theta > 0 else off[-1]
+    i = i0
+    while not feas[i + step]:  # the sample nearest theta assembles, so this stops before it
+        i += step
+    a = _edge(m, rack, float(th[i0 - step]), float(th[i0])) if feas[i0 - step] else float(th[i0])
+    b = _edge(m, rack, float(th[i + step]), float(th[i]))
+    k = _kinematics(V.SCALAR, m, 0.5 * (a + b), rack)
+    loop = _UPPER if k["gap_u"] > CLOSE_TOL_MM else _TIE
+    return {"theta": theta, "gap": (min(a, b), max(a, b), loop)}
