@@ -1,3 +1,4 @@
+import os
 import re
 
 import numpy as np
@@ -252,3 +253,104 @@ def test_reach_is_the_part_of_the_branch_connected_to_the_design(name, rack):
         assert r.status.tolist() == ["ok", "infeasible"]
         assert "limited to 51.359 mm" in r.message[1]
         assert r.lca_angle_rad[0] < 0.4
+
+
+# ----------------------------------------------------------------------------- the reach, checked independently
+
+#: Random designs for the reach check (the issue's fuzz run used 200: DWS_REACH_DESIGNS=200).
+REACH_DESIGNS = int(os.environ.get("DWS_REACH_DESIGNS", "30"))
+#: Racks of the check, as fractions of each preset's rack range.
+REACH_RACKS = (-1.5, -0.5, 0.0, 0.75, 1.5)
+#: The independent scan's step in the lower arm's angle (rad).
+SCAN_STEP = 1e-4
+
+
+def _random_designs(n, seed=9):
+    """The presets' hardpoints each moved by up to 30 mm (seeded); designs that fail to load are skipped."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        name = D.PRESETS[i % len(D.PRESETS)]
+        data = D.design_to_dict(dws_nb.load_preset(name))
+        data["hardpoints"] = {k: (np.asarray(v) + rng.uniform(-30.0, 30.0, 3)).tolist()
+                              for k, v in data["hardpoints"].items()}
+        try:
+            out.append((name, D.design_from_dict(data, source=f"random {i}")))
+        except ValueError:
+            continue
+    return out
+
+
+def _scan_reach(d, rack):
+    """Independently of the solver's reach: scan the lower arm's angle from the design outwards
+    each way with solve_lca_angle; the connected run ends at the first sample that does not
+    assemble or where the travel stops rising; a loop's end is then bisected on whether the pose
+    assembles.  Returns ((theta_lo, travel_lo), (theta_hi, travel_hi)) or None (empty)."""
+    ends = []
+    for sign in (1.0, -1.0):
+        theta = np.arange(0.0, sign * np.pi, sign * SCAN_STEP)
+        p = S.solve_lca_angle(d, theta, rack)
+        ok, t = p.ok, p.travel_mm
+        if not ok[0]:
+            return None
+        stop = np.flatnonzero(~ok)
+        n = stop[0] if stop.size else theta.size
+        back = np.flatnonzero(np.diff(t[:n]) * sign <= 0.0)
+        if back.size:  # the travel turns back about this sample
+            a, b = theta[max(back[0] - 1, 0)], theta[min(back[0] + 1, n - 1)]
+        elif not stop.size:
+            a = b = theta[-1]
+        else:  # a loop stops closing: bisect on whether the pose assembles
+            a, bad = theta[n - 1], theta[n]
+            for _ in range(45):
+                mid = 0.5 * (a + bad)
+                a, bad = (mid, bad) if S.solve_lca_angle(d, mid, rack).ok else (a, mid)
+            a, b = theta[max(n - 2, 0)], a
+        # the travel may still turn back in the last cells: its extremum there, by golden section
+        height = lambda x: np.nan_to_num(sign * S.solve_lca_angle(d, x, rack).travel_mm, nan=-np.inf)  # noqa: E731
+        lo, hi = a, b
+        for _ in range(60):
+            x1, x2 = hi - 0.618034 * (hi - lo), lo + 0.618034 * (hi - lo)
+            lo, hi = (lo, x2) if height(x1) >= height(x2) else (x1, hi)
+        top = max((b, lo, hi), key=height)
+        ends.append((top, S.solve_lca_angle(d, top, rack).travel_mm))
+    (th_hi, t_hi), (th_lo, t_lo) = ends
+    return (th_lo, t_lo), (th_hi, t_hi)
+
+
+def test_every_travel_of_the_reach_is_solved_and_none_beyond():
+    """~REACH_DESIGNS random designs x 5 racks: every travel inside the independently scanned
+    reach (also within 1e-3 mm of its ends) is solved on it (residual <= 1e-6 mm), every travel
+    beyond it (by 1e-3 mm or more) is infeasible with a message that does not claim a loop misses."""
+    designs = _random_designs(REACH_DESIGNS)
+    assert len(designs) >= REACH_DESIGNS // 2
+    checked = outside = 0
+    for name, d in designs:
+        rack_max = D.PRESET_RANGES[name]["rack_mm"][1]
+        for frac in REACH_RACKS:
+            rack = frac * rack_max
+            ref = _scan_reach(d, rack)
+            if ref is None:
+                r = S.solve(d, np.array([0.0, 10.0, -10.0]), rack)
+                assert not r.ok.any(), (d.name, rack)
+                continue
+            (th_lo, t_lo), (th_hi, t_hi) = ref
+            span = t_hi - t_lo
+            inner = np.concatenate([t_lo + span * np.array([0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99]),
+                                    [t_lo + 1e-3, t_hi - 1e-3]])
+            inner = inner[(inner > t_lo) & (inner < t_hi)]
+            p = S.solve(d, inner, rack)
+            assert np.all(p.ok), (d.name, rack, inner[~p.ok], np.array(p.message)[~p.ok])
+            near_end = (inner - t_lo < 0.01 * span) | (t_hi - inner < 0.01 * span)
+            assert np.all((p.status == "ok") | near_end), (d.name, rack, p.status)  # singular only at a toggle
+            assert np.max(p.residual_mm) <= 1e-6, (d.name, rack)
+            assert np.all((p.lca_angle_rad >= th_lo - 1e-9) & (p.lca_angle_rad <= th_hi + 1e-9)), (d.name, rack)
+            beyond = np.array([t_hi + 1e-3, t_hi + 5.0, t_lo - 1e-3, t_lo - 5.0])
+            q = S.solve(d, beyond, rack)
+            assert not q.ok.any(), (d.name, rack, beyond[q.ok])
+            for msg in q.message:
+                assert "misses by" not in msg or "design angle" in msg, msg
+            checked += inner.size
+            outside += beyond.size
+    print(f"reach check: {len(designs)} designs, {len(REACH_RACKS)} racks, {checked} travels inside, "
+          f"{outside} beyond")

@@ -55,6 +55,8 @@ MAX_LCA_ANGLE_RAD = math.pi
 SIDE_CELLS = 96
 #: Sample cells of the upper loop's margin over [-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD] (once per design).
 UPPER_CELLS = 720
+#: Cells of the stretch from the last sample to a tie-rod toggle, sampled again for a fold.
+TIE_CELLS = 12
 #: The travel rate at the side's end E is sampled this close to it in xi (at E itself, an
 #: upper toggle, it is undefined).
 XI_NEAR_END = 1e-6
@@ -76,36 +78,41 @@ CACHE_RACKS = 4096
 RACK_BLOCK = 128
 
 
-def _theta(E, xi):
-    """The lower-arm angle at ``xi`` on the side ending at ``E`` (scalars or arrays)."""
-    return E * (1.0 - (1.0 - xi) * (1.0 - xi))
+def _theta(A, E, xi):
+    """The lower-arm angle at ``xi`` on the arc from ``A`` (xi = 0) to ``E`` (xi = 1)."""
+    return A + (E - A) * (1.0 - (1.0 - xi) * (1.0 - xi))
 
 
-def _condition(o, m: _Model, kind: int, E, rack, xi):
-    """The condition ``kind`` at ``xi`` of side ``E``: the upper loop's margin (mm), the
-    tie-rod loop's margin (mm), or the travel rate d travel / d xi (mm, > 0 = rising)."""
-    th = _theta(E, xi)
+def _condition(o, m: _Model, kind: int, A, E, rack, xi):
+    """The condition ``kind`` at ``xi`` of the arc ``A -> E``: the upper loop's margin (mm),
+    the tie-rod loop's margin (mm), or the travel rate outwards, ``d travel / d xi`` times
+    the sign of ``E - A`` (mm, > 0 = the travel rises with theta)."""
+    th = _theta(A, E, xi)
     if kind == _UPPER:
         return _upper(o, m, th)[5]
     k = _kinematics(o, m, th, rack)
     if kind == _TIE:
         return k["margin_t"]
-    return k["vWz"] * (2.0 * abs(E) * (1.0 - xi))
+    return k["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
 
 
-def _batch(m: _Model, kind: int, E: Array, rack: Array, step, *args: Array):
-    """Run ``step(o, g, *args)`` for each problem (``g(xi)`` is its condition), element by
-    element in Python floats when they are few, else vectorised; the results as arrays."""
+def _batch(m: _Model, kind: int, A: Array, E: Array, rack: Array, step, *args: Array):
+    """Run ``step(o, g, *args)`` for each problem (``g(xi)`` is its condition on its arc),
+    one by one in Python floats when they are few, else vectorised; the results as arrays."""
     n = E.size
     if n == 0:
         return ()
     if n < SCALAR_BELOW:
         o = V.SCALAR
-        outs = [step(o, lambda xi, i=i: _condition(o, m, kind, float(E[i]), float(rack[i]), xi),
+        outs = [step(o, lambda xi, i=i: _condition(o, m, kind, float(A[i]), float(E[i]), float(rack[i]), xi),
                      *(float(a[i]) for a in args)) for i in range(n)]
         return tuple(np.array(c) for c in zip(*outs))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return step(V.ARRAY, lambda xi: _condition(V.ARRAY, m, kind, E, rack, xi), *args)
+        return step(V.ARRAY, lambda xi: _condition(V.ARRAY, m, kind, A, E, rack, xi), *args)
+
+
+def _value(o, g, x):
+    return (g(x),)
 
 
 def _illinois(o, g, a, b, ga, gb):
@@ -172,7 +179,7 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
         first = int(bad[0]) if bad.size else f.size
         cand = _dip_candidates(f[None, :], first)[0]
         o = V.SCALAR
-        g = lambda x, E=E: _condition(o, m, _UPPER, E, 0.0, x)  # noqa: E731
+        g = lambda x, E=E: _condition(o, m, _UPPER, 0.0, E, 0.0, x)  # noqa: E731
         for j in np.flatnonzero(cand):
             found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1])
             if found:
@@ -185,7 +192,7 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
             ends.append((E, _HALF_TURN))
             continue
         xe, _ = _illinois(o, g, float(xi[first - 1]), float(xb), float(f[first - 1]), float(gb))
-        ends.append((float(_theta(E, xe)), _UPPER))
+        ends.append((float(_theta(0.0, E, xe)), _UPPER))
     (e_hi, k_hi), (e_lo, k_lo) = ends
     return e_lo, e_hi, k_lo, k_hi
 
@@ -202,32 +209,34 @@ def _dip_candidates(f: Array, first) -> Array:
     return np.pad(cand, ((0, 0), (1, 1)))
 
 
-def _side(m: _Model, E: float, kind_E: int, racks: Array) -> dict:
-    """One side (0 -> E) of the reach at each rack: the end (theta, kind, travel) and the
-    samples up to it (theta, travel, d theta / d travel), clamped to the end beyond it."""
-    n = SIDE_CELLS
+def _arc(m: _Model, A: Array, E: Array, kind_E: int, racks: Array, n: int) -> dict:
+    """Per row, where travel stops driving the linkage outwards on the arc ``A -> E``
+    (``A`` assembles with the travel rising; at ``E`` the reach ends by ``kind_E`` if not
+    before), from ``n + 1`` samples: the end's angle and kind, and the samples (angles,
+    travels, rates, the first that fails)."""
     nr = racks.size
     xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
-    th = _theta(E, xi)
+    th = _theta(A[:, None], E[:, None], xi[None, :])
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = _kinematics(V.ARRAY, m, np.tile(th, nr), np.repeat(racks, xi.size))
-    shape = (nr, xi.size)
+        k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
+    shape = th.shape
     mt, vz, gu = (np.reshape(k[key], shape) for key in ("margin_t", "vWz", "gap_u"))
     tr = np.reshape(k["W"][2], shape) - m.W0[2]
-    fv = vz * (2.0 * abs(E) * (1.0 - xi))
-    fv[:, n] = fv[:, n + 1]  # at E itself (an upper toggle) the rate is undefined: just inside it
-    mt, vz, gu, tr, fv = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1]
+    fv = vz * (2.0 * np.abs(E - A)[:, None] * (1.0 - xi[None, :]))
+    fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
+    mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
     xi = xi[:-1]
-    ok = (mt > 0.0) & (fv > 0.0) & (gu <= CLOSE_TOL_MM)
+    ok = (fv > 0.0) & (gu <= CLOSE_TOL_MM)
+    ok[:, :n] &= mt[:, :n] > 0.0  # at E a tie-rod toggle has a zero margin
     first = np.where(ok.all(axis=1), n + 1, np.argmin(ok, axis=1))
-    # a bracket [a, b] on xi per row with its condition's values, and which condition
     rows = np.arange(nr)
     fc = np.minimum(first, n)
     kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE,
                                                 np.where(gu[rows, fc] > CLOSE_TOL_MM, _UPPER, _EXTREMUM)))
     a, b = xi[np.maximum(fc - 1, 0)], xi[fc]
     val = {_TIE: mt, _EXTREMUM: fv}
-    ga = np.where(kind == _TIE, mt[rows, np.maximum(fc - 1, 0)], fv[rows, np.maximum(fc - 1, 0)])
+    prev = np.maximum(fc - 1, 0)
+    ga = np.where(kind == _TIE, mt[rows, prev], fv[rows, prev])
     gb = np.where(kind == _TIE, mt[rows, fc], fv[rows, fc])
     # a loop that opens and closes again, or a fold, between two samples before the first failure
     for ck in (_TIE, _EXTREMUM):
@@ -235,48 +244,59 @@ def _side(m: _Model, E: float, kind_E: int, racks: Array) -> dict:
         r, j = np.nonzero(cand)
         if r.size:
             f = val[ck]
-            found, x = _batch(m, ck, np.full(r.size, E), racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
+            found, x = _batch(m, ck, A[r], E[r], racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
                               f[r, j - 1], f[r, j], f[r, j + 1])
             for ri, ji, xx in zip(r[found], j[found], x[found]):  # the earliest per row
                 if ji < first[ri]:
                     first[ri], kind[ri], a[ri], b[ri], ga[ri] = ji, ck, xi[ji - 1], xx, f[ri, ji - 1]
-                    gb[ri] = _condition(V.SCALAR, m, ck, E, float(racks[ri]), float(xx))
+                    gb[ri] = _condition(V.SCALAR, m, ck, float(A[ri]), float(E[ri]), float(racks[ri]), float(xx))
     # the ends: roots of their conditions in the brackets
-    fc = np.minimum(first, n)
     xe = np.ones(nr)
     empty = first == 0
     for ck in (_TIE, _EXTREMUM, _UPPER):
         sel = np.flatnonzero((kind == ck) & (first <= n) & ~empty)
         if not sel.size:
             continue
-        if ck == _UPPER:
-            ga[sel] = _batch(m, _UPPER, np.full(sel.size, E), racks[sel], lambda o, g, x: (g(x),), a[sel])[0]
-            gb[sel] = _batch(m, _UPPER, np.full(sel.size, E), racks[sel], lambda o, g, x: (g(x),), b[sel])[0]
-        xe[sel] = _batch(m, ck, np.full(sel.size, E), racks[sel], _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
-        if ck == _TIE:  # the travel may turn back before the tie rod toggles
-            rate = _batch(m, _EXTREMUM, np.full(sel.size, E), racks[sel], lambda o, g, x: (g(x),), xe[sel])[0]
-            fold = sel[~(rate > 0.0)]
-            if fold.size:
-                kind[fold] = _EXTREMUM
-                xe[fold] = _batch(m, _EXTREMUM, np.full(fold.size, E), racks[fold], _illinois, a[fold], xe[fold],
-                                  fv[fold, np.maximum(fc[fold] - 1, 0)], rate[~(rate > 0.0)])[0]
+        args = (m, ck, A[sel], E[sel], racks[sel])
+        if ck == _UPPER:  # (the arc lies inside the upper loop's interval: only at round-off)
+            ga[sel], gb[sel] = _batch(*args, _value, a[sel])[0], _batch(*args, _value, b[sel])[0]
+        xe[sel] = _batch(*args, _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
     xe[empty] = 0.0
-    th_end = _theta(E, xe)
+    th_end = _theta(A, E, xe)
+    tie = np.flatnonzero((kind == _TIE) & ~empty & (first <= n))
+    if tie.size and n > TIE_CELLS:
+        # near a tie-rod toggle the pose goes like the square root of the distance to it: the
+        # travel may turn back (and again) between the last sample and it; sample that stretch
+        # again, regular in the square root, for a fold first
+        start = th[tie, np.maximum(first[tie] - 1, 0)]
+        sub = _arc(m, start, th_end[tie], _TIE, racks[tie], TIE_CELLS)
+        th_end[tie], kind[tie] = sub["theta"], sub["kind"]
+    return {"theta": th_end, "kind": kind, "empty": empty, "first": first, "th": th, "tr": tr, "vz": vz,
+            "mt": mt, "gu": gu}
+
+
+def _side(m: _Model, E: float, kind_E: int, racks: Array) -> dict:
+    """One side (0 -> E) of the reach at each rack: the end (theta, kind, travel) and the
+    samples up to it (theta, travel, d theta / d travel), clamped to the end beyond it."""
+    n = SIDE_CELLS
+    arc = _arc(m, np.zeros(racks.size), np.full(racks.size, E), kind_E, racks, n)
+    th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
     with np.errstate(divide="ignore", invalid="ignore"):
         ke = _kinematics(V.ARRAY, m, th_end, racks)
     tr_end = ke["W"][2] - m.W0[2]
     slope_end = np.where(kind == _HALF_TURN, 1.0 / ke["vWz"], np.where(kind == _EXTREMUM, np.nan, 0.0))
     # the samples up to the end, the end repeated beyond it
     last = np.where(first > n, n, first)
-    keep = np.arange(n + 1)[None, :] < last[:, None]
+    keep = (np.arange(n + 1)[None, :] < last[:, None]) & ((arc["th"] - th_end[:, None]) * E < 0.0)
     with np.errstate(divide="ignore"):
-        slope = 1.0 / vz
+        slope = 1.0 / arc["vz"]
+    mt0, gu0 = arc["mt"][:, 0], arc["gu"][:, 0]
     return {"theta": th_end, "kind": np.where(empty, _NONE, kind), "travel": np.where(empty, np.nan, tr_end),
-            "knot_theta": np.where(keep, th[None, :n + 1], th_end[:, None]),
-            "knot_travel": np.where(keep, tr, tr_end[:, None]),
+            "knot_theta": np.where(keep, arc["th"], th_end[:, None]),
+            "knot_travel": np.where(keep, arc["tr"], tr_end[:, None]),
             "knot_slope": np.where(keep, slope, slope_end[:, None]),
-            "empty": empty, "gap0": np.where(gu[:, 0] > CLOSE_TOL_MM, gu[:, 0], np.maximum(-mt[:, 0], 0.0)),
-            "empty_kind": np.where(gu[:, 0] > CLOSE_TOL_MM, _UPPER, np.where(~(mt[:, 0] > 0.0), _TIE, _EXTREMUM))}
+            "empty": empty, "gap0": np.where(gu0 > CLOSE_TOL_MM, gu0, np.maximum(-mt0, 0.0)),
+            "empty_kind": np.where(gu0 > CLOSE_TOL_MM, _UPPER, np.where(~(mt0 > 0.0), _TIE, _EXTREMUM))}
 
 
 #: The keys of one rack's reach (see :func:`reach`).
