@@ -3,7 +3,13 @@
     python benchmarks/bench_hardpoints.py [--preset fs_front] [--grid 1001]
 
 1. a 161-point travel sweep with every output of CONVENTIONS.md (``dws_nb.sweep``),
-   median over repeated calls (target <= 5 ms);
+   median over repeated calls (target <= 1 ms); the set-up of a new design
+   (``model(design)``: its circles, the upper loop's interval and the reach at rack 0;
+   target <= 1 ms), and a new design's first sweep;
+1b. a 61-point steer sweep (rack -30..30 mm) at a travel where some racks are out of reach,
+   against one where all are in reach, both on a design whose reaches are not yet cached
+   (as after a hardpoint nudge) and cached: infeasible rows cost no more than feasible
+   ones (target: ratio <= 1.5);
 2. a travel x rack grid solved vectorised, poses per second, solve only and solve plus
    every output into the table (target >= 1e5 poses/s);
 3. the same design solved point by point by a plain rigid-body ``scipy.optimize.least_squares``
@@ -17,6 +23,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 import platform
@@ -27,6 +34,7 @@ import numpy as np
 import dws_nb
 from dws_nb.corner import design as D
 from dws_nb.corner import metrics as M
+from dws_nb.corner import model as CM
 from dws_nb.corner import solve as S
 
 HERE = Path(__file__).resolve().parent
@@ -49,7 +57,14 @@ def main() -> None:
     keys = M.output_keys(d)
     t_sweep = median_s(lambda: dws_nb.sweep(d, travel), args.repeat)
     print(f"161-point travel sweep, all {len(keys)} outputs into the table (median of {args.repeat}): "
-          f"{t_sweep * 1e3:6.2f} ms   (target <= 5 ms)")
+          f"{t_sweep * 1e3:6.2f} ms   (target <= 1 ms)")
+    fresh = iter([dataclasses.replace(d) for _ in range(2 * (args.repeat + 20))])
+    t_setup = median_s(lambda: CM.model(next(fresh)), args.repeat)
+    print(f"set-up of a new design, model(design) (median of {args.repeat}):          {t_setup * 1e3:6.2f} ms   "
+          "(target <= 1 ms)")
+    t_first = median_s(lambda: dws_nb.sweep(next(fresh), travel), args.repeat)
+    print(f"a new design's set-up and first 161-point sweep (median of {args.repeat}):  {t_first * 1e3:6.2f} ms")
+    steer(d, args.repeat)
 
     t_grid = np.linspace(*rng["travel_mm"], args.grid)
     r_grid = np.linspace(*rng["rack_mm"], args.grid)
@@ -89,6 +104,34 @@ def main() -> None:
     t_one = median_s(lambda: M.compute(S.solve(d, 12.5, 3.0)), args.repeat)
     print(f"one pose, every output, scalar path (median of {args.repeat}): {t_one * 1e6:8.1f} us "
           f"(least_squares / this: {t_ls / t_one:.0f}x)")
+
+
+def steer(d, repeat: int) -> None:
+    """61-point steer sweeps with and without out-of-reach racks, cold (reaches not cached) and warm."""
+    racks = np.linspace(-30.0, 30.0, 61)
+    counts = {}
+    for t in np.arange(0.0, 301.0, 1.0):
+        for travel in (t, -t):
+            counts[travel] = int(np.count_nonzero(~S.solve(d, travel, racks).ok))
+    some = [t for t, n in counts.items() if 0 < n < racks.size]
+    if not some or counts[0.0]:
+        print("steer sweep: no travel within +-300 mm has both feasible and infeasible racks; skipped")
+        return
+    hard = min(some, key=lambda t: (abs(counts[t] - 3), abs(t)))
+    cache = getattr(CM.model(d), "reaches", {})  # (a solver without a cache of reaches: cold is warm)
+
+    def cold(travel):
+        def run():
+            cache.clear()
+            S.solve(d, travel, racks)
+        return median_s(run, max(repeat // 4, 10), warmup=3)
+
+    warm = lambda travel: median_s(lambda: S.solve(d, travel, racks), repeat)  # noqa: E731
+    t_bad_cold, t_ok_cold, t_bad, t_ok = cold(hard), cold(0.0), warm(hard), warm(0.0)
+    print(f"61-point steer sweep at travel {hard:g} mm ({counts[hard]} racks out of reach) vs at travel 0 (all in "
+          f"reach):\n  reaches not cached: {t_bad_cold * 1e3:6.2f} vs {t_ok_cold * 1e3:6.2f} ms, ratio "
+          f"{t_bad_cold / t_ok_cold:4.2f}   (target <= 1.5)\n  reaches cached:     {t_bad * 1e3:6.2f} vs "
+          f"{t_ok * 1e3:6.2f} ms, ratio {t_bad / t_ok:4.2f}   (target <= 1.5)")
 
 
 if __name__ == "__main__":

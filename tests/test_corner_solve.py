@@ -319,38 +319,45 @@ def _scan_reach(d, rack):
 
 
 def test_every_travel_of_the_reach_is_solved_and_none_beyond():
-    """~REACH_DESIGNS random designs x 5 racks: every travel inside the independently scanned
+    """REACH_DESIGNS random designs x 5 racks: every travel inside the independently scanned
     reach (also within 1e-3 mm of its ends) is solved on it (residual <= 1e-6 mm), every travel
-    beyond it (by 1e-3 mm or more) is infeasible with a message that does not claim a loop misses."""
+    beyond it (by 1e-3 mm or more) is infeasible with a message that does not claim a loop
+    misses where it closes."""
     designs = _random_designs(REACH_DESIGNS)
     assert len(designs) >= REACH_DESIGNS // 2
     checked = outside = 0
+    failures = []
     for name, d in designs:
         rack_max = D.PRESET_RANGES[name]["rack_mm"][1]
         for frac in REACH_RACKS:
             rack = frac * rack_max
+            case = f"{d.name} (random), rack {rack} mm"
             ref = _scan_reach(d, rack)
             if ref is None:
                 r = S.solve(d, np.array([0.0, 10.0, -10.0]), rack)
-                assert not r.ok.any(), (d.name, rack)
+                if r.ok.any():
+                    failures.append(f"{case}: nothing assembles at the design angle, yet {r.status}")
+                outside += 3
                 continue
             (th_lo, t_lo), (th_hi, t_hi) = ref
             span = t_hi - t_lo
+            if span < 1e-6:  # the design angle is an extremum of the travel at this rack (to round-off)
+                continue
             inner = np.concatenate([t_lo + span * np.array([0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99]),
                                     [t_lo + 1e-3, t_hi - 1e-3]])
             inner = inner[(inner > t_lo) & (inner < t_hi)]
             p = S.solve(d, inner, rack)
-            assert np.all(p.ok), (d.name, rack, inner[~p.ok], np.array(p.message)[~p.ok])
             near_end = (inner - t_lo < 0.01 * span) | (t_hi - inner < 0.01 * span)
-            assert np.all((p.status == "ok") | near_end), (d.name, rack, p.status)  # singular only at a toggle
-            assert np.max(p.residual_mm) <= 1e-6, (d.name, rack)
-            assert np.all((p.lca_angle_rad >= th_lo - 1e-9) & (p.lca_angle_rad <= th_hi + 1e-9)), (d.name, rack)
+            inside = (p.lca_angle_rad >= th_lo - 1e-9) & (p.lca_angle_rad <= th_hi + 1e-9)
+            bad = ~p.ok | ((p.status != "ok") & ~near_end) | ~(p.residual_mm <= 1e-6) | ~inside
+            failures += [f"{case}: travel {t} in [{t_lo}, {t_hi}]: {msg}" for t, msg in
+                         zip(inner[bad], np.array(p.message, dtype=object)[bad])]
             beyond = np.array([t_hi + 1e-3, t_hi + 5.0, t_lo - 1e-3, t_lo - 5.0])
             q = S.solve(d, beyond, rack)
-            assert not q.ok.any(), (d.name, rack, beyond[q.ok])
-            for msg in q.message:
-                assert "misses by" not in msg or "design angle" in msg, msg
+            failures += [f"{case}: travel {t} beyond [{t_lo}, {t_hi}] assembles" for t in beyond[q.ok]]
+            failures += [f"{case}: {msg}" for msg in q.message if "misses by" in msg and "design angle" not in msg]
             checked += inner.size
             outside += beyond.size
     print(f"reach check: {len(designs)} designs, {len(REACH_RACKS)} racks, {checked} travels inside, "
-          f"{outside} beyond")
+          f"{outside} beyond, {len(failures)} failures")
+    assert not failures, "\n".join(failures[:20])

@@ -60,8 +60,15 @@ TIE_CELLS = 12
 #: The travel rate at the side's end E is sampled this close to it in xi (at E itself, an
 #: upper toggle, it is undefined).
 XI_NEAR_END = 1e-6
-#: An end is located to this (in xi, 0..1 per side; about 3e-16 rad times E).
+#: A loop's toggle is located to this (in xi, 0..1 per arc; about 3e-16 rad times E): its
+#: margin is linear there, and the travel goes like the square root of the distance to it...
 REACH_TOL_XI = 1e-15
+#: ... or until its margin there is below this (mm: round-off of the margin, ~1e-13 mm, ends
+#: the search before the bracket does)...
+MARGIN_RESOLUTION_MM = 1e-12
+#: ... an extremum of the travel to this: the travel there is flat, the error in it ~1e-20 mm
+#: (and the rate may touch zero tangentially, where regula falsi is only linear).
+FOLD_TOL_XI = 1e-10
 #: Illinois steps per end (superlinear: ~10 suffice from a sample cell).
 ROOT_STEPS = 80
 #: A local minimum of a sampled condition is refined when the parabola through it and its
@@ -115,26 +122,35 @@ def _value(o, g, x):
     return (g(x),)
 
 
-def _illinois(o, g, a, b, ga, gb):
+def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM):
     """A root of ``g`` between ``a`` and ``b`` where ``ga > 0 >= gb``: the point on the
-    side where ``g > 0`` within :data:`REACH_TOL_XI` of it, and ``g`` there."""
+    side where ``g > 0`` within ``tol`` of it (or where ``g <= gtol``), and ``g`` there."""
     last = 0  # which side moved last: +1 a, -1 b
     for _ in range(ROOT_STEPS):
         denom = ga - gb
         c = o.div(a * gb - b * ga, -denom, math.nan)
         lo, hi = o.minimum(a, b), o.maximum(a, b)
         inside = o.and_(c > lo, c < hi)
-        c = o.where(inside, c, 0.5 * (a + b))
+        c = o.where(inside, c, o.where(gb == 0.0, b, 0.5 * (a + b)))  # gb == 0: b is a root
+        # at least half the tolerance from either end, so that the bracket closes once one
+        # end has converged (else regula falsi creeps up on it)
+        h = 0.5 * tol
+        c = o.maximum(o.minimum(c, hi - h), lo + h)
         gc = g(c)
         pos = gc > 0.0
         a, ga, gb = o.where(pos, c, a), o.where(pos, gc, ga), o.where(o.and_(pos, last == 1), 0.5 * gb, gb)
         neg = o.not_(pos)
         b, gb, ga = o.where(neg, c, b), o.where(neg, gc, gb), o.where(o.and_(neg, last == -1), 0.5 * ga, ga)
         last = o.where(pos, 1, -1)
-        done = abs(b - a) <= REACH_TOL_XI
+        done = o.or_(abs(b - a) <= tol, ga <= gtol)
         if (done.all() if o.is_array else done):
             break
     return a, ga
+
+
+def _illinois_fold(o, g, a, b, ga, gb):
+    """:func:`_illinois` to :data:`FOLD_TOL_XI`, for an extremum of the travel."""
+    return _illinois(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0)
 
 
 def _dip(o, g, a, x, b, fa, fx, fb):
@@ -206,10 +222,12 @@ def _dip_candidates(f: Array, first) -> Array:
         low = fm - np.where(curv > 0.0, (fb - fa) ** 2 / (8.0 * curv), 0.0)
     cols = np.arange(1, f.shape[1] - 1)
     cand = (fm <= fa) & (fm <= fb) & (low < DIP_FRACTION * fm) & (cols[None, :] + 1 < np.reshape(first, (-1, 1)))
-    return np.pad(cand, ((0, 0), (1, 1)))
+    out = np.zeros(f.shape, bool)
+    out[:, 1:-1] = cand
+    return out
 
 
-def _arc(m: _Model, A: Array, E: Array, kind_E: int, racks: Array, n: int) -> dict:
+def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int) -> dict:
     """Per row, where travel stops driving the linkage outwards on the arc ``A -> E``
     (``A`` assembles with the travel rising; at ``E`` the reach ends by ``kind_E`` if not
     before), from ``n + 1`` samples: the end's angle and kind, and the samples (angles,
@@ -226,8 +244,8 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: int, racks: Array, n: int) -> di
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
     xi = xi[:-1]
-    ok = (fv > 0.0) & (gu <= CLOSE_TOL_MM)
-    ok[:, :n] &= mt[:, :n] > 0.0  # at E a tie-rod toggle has a zero margin
+    ok = (fv > 0.0) & (gu <= CLOSE_TOL_MM) & (mt > 0.0)
+    ok[:, n] |= (kind_E == _TIE) & (fv[:, n] > 0.0)  # an arc ending at a tie-rod toggle: its margin is 0 at E
     first = np.where(ok.all(axis=1), n + 1, np.argmin(ok, axis=1))
     rows = np.arange(nr)
     fc = np.minimum(first, n)
@@ -260,7 +278,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: int, racks: Array, n: int) -> di
         args = (m, ck, A[sel], E[sel], racks[sel])
         if ck == _UPPER:  # (the arc lies inside the upper loop's interval: only at round-off)
             ga[sel], gb[sel] = _batch(*args, _value, a[sel])[0], _batch(*args, _value, b[sel])[0]
-        xe[sel] = _batch(*args, _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
+        xe[sel] = _batch(*args, _illinois_fold if ck == _EXTREMUM else _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
     xe[empty] = 0.0
     th_end = _theta(A, E, xe)
     tie = np.flatnonzero((kind == _TIE) & ~empty & (first <= n))
@@ -269,25 +287,30 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: int, racks: Array, n: int) -> di
         # travel may turn back (and again) between the last sample and it; sample that stretch
         # again, regular in the square root, for a fold first
         start = th[tie, np.maximum(first[tie] - 1, 0)]
-        sub = _arc(m, start, th_end[tie], _TIE, racks[tie], TIE_CELLS)
+        sub = _arc(m, start, th_end[tie], np.full(tie.size, _TIE), racks[tie], TIE_CELLS)
         th_end[tie], kind[tie] = sub["theta"], sub["kind"]
     return {"theta": th_end, "kind": kind, "empty": empty, "first": first, "th": th, "tr": tr, "vz": vz,
             "mt": mt, "gu": gu}
 
 
-def _side(m: _Model, E: float, kind_E: int, racks: Array) -> dict:
-    """One side (0 -> E) of the reach at each rack: the end (theta, kind, travel) and the
-    samples up to it (theta, travel, d theta / d travel), clamped to the end beyond it."""
+def _sides(m: _Model, racks: Array) -> dict:
+    """Both sides of the reach (0 -> E_hi, then 0 -> E_lo) at each rack, as rows ``2 x racks``:
+    the end (theta, kind, travel) and the samples up to it (theta, travel, d theta / d
+    travel), clamped to the end beyond it."""
     n = SIDE_CELLS
-    arc = _arc(m, np.zeros(racks.size), np.full(racks.size, E), kind_E, racks, n)
+    e_lo, e_hi, k_lo, k_hi = m.upper
+    nr = racks.size
+    racks2 = np.concatenate([racks, racks])
+    E = np.repeat([e_hi, e_lo], nr)
+    arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
     with np.errstate(divide="ignore", invalid="ignore"):
-        ke = _kinematics(V.ARRAY, m, th_end, racks)
+        ke = _kinematics(V.ARRAY, m, th_end, racks2)
     tr_end = ke["W"][2] - m.W0[2]
     slope_end = np.where(kind == _HALF_TURN, 1.0 / ke["vWz"], np.where(kind == _EXTREMUM, np.nan, 0.0))
     # the samples up to the end, the end repeated beyond it
     last = np.where(first > n, n, first)
-    keep = (np.arange(n + 1)[None, :] < last[:, None]) & ((arc["th"] - th_end[:, None]) * E < 0.0)
+    keep = (np.arange(n + 1)[None, :] < last[:, None]) & ((arc["th"] - th_end[:, None]) * E[:, None] < 0.0)
     with np.errstate(divide="ignore"):
         slope = 1.0 / arc["vz"]
     mt0, gu0 = arc["mt"][:, 0], arc["gu"][:, 0]
@@ -306,9 +329,10 @@ _ROW_KEYS = ("theta_lo", "theta_hi", "travel_lo", "travel_hi", "kind_lo", "kind_
 
 def _compute(m: _Model, racks: Array) -> dict:
     """The reach at each of ``racks`` (1-D), vectorised: arrays with a leading rack axis."""
-    e_lo, e_hi, k_lo, k_hi = m.upper
-    hi = _side(m, e_hi, k_hi, racks)
-    lo = _side(m, e_lo, k_lo, racks)
+    both = _sides(m, racks)
+    nr = racks.size
+    hi = {k: v[:nr] for k, v in both.items()}
+    lo = {k: v[nr:] for k, v in both.items()}
     rev = lambda a: a[:, :0:-1]  # noqa: E731  the low side outwards-in, without its design sample
     return {"theta_lo": lo["theta"], "theta_hi": hi["theta"], "travel_lo": lo["travel"], "travel_hi": hi["travel"],
             "kind_lo": lo["kind"], "kind_hi": hi["kind"], "empty": hi["empty"], "empty_kind": hi["empty_kind"],

@@ -18,15 +18,20 @@ For a given lower-arm angle the pose is closed form:
 
 The two roots of each intersection are ``centre +/- half-angle``; the design fixes which
 sign is its assembly, and keeping the sign is exact branch tracking (the roots only meet
-at a toggle).  To hit a travel target (the wheel centre's z displacement, + = bump) a
-safeguarded Newton iteration on ``theta`` (analytic derivative, bisection fallback inside
-a bracket, which also finds where the linkage stops closing) solves it to
-:data:`TRAVEL_TOL_MM`, then one more Newton step polishes it (residuals ~1e-13 mm).  It
-starts from a cubic Hermite inverse of a rack-0 table of the design's branch and accepts a
-root only on the part of the branch connected to the design angle (the linkage closes and
-the travel rises at :data:`FOLD_CHECK_FRACTIONS` of the way to it); where the travel turns
-back or a loop opens first, the point is out of reach and the message says where the reach
-ends.  Every point is solved on its own, so a sweep does not depend on its order.  Velocities are analytic: for a unit rate of ``theta`` the
+at a toggle).  At each rack, :mod:`dws_nb.corner.reach` finds the reach exactly: the
+lower-arm interval about the design angle on which both loops close and the travel (the
+wheel centre's z displacement, + = bump) rises, with the travels at its ends (once per
+design and rack, cached; many racks at once, vectorised).  A target outside them is
+infeasible at once, and its message says where the reach ends (and, if the design's
+assembly meets that travel elsewhere at this rack, that it is not connected to the design
+position and what lies between).  A target inside is met on the reach: a safeguarded
+Newton iteration on ``theta`` (analytic derivative, bisection fallback inside the bracket
+of the reach's two samples around the target) from a cubic Hermite inverse of those
+samples solves it to :data:`TRAVEL_TOL_MM`, then one more Newton step polishes it
+(residuals ~1e-13 mm).  Every point is solved on its own, so a sweep does not depend on
+its order.
+
+Velocities are analytic: for a unit rate of ``theta`` the
 lower joint moves as the arm's rotation gives, the upper arm's rate follows from the
 rigid L-U distance, the upright's angular velocity from the rigidity of L-U and the tie
 rod's length.  Dividing by the wheel centre's vertical velocity gives every derivative
@@ -337,15 +342,20 @@ def _finish_array(m: _Model, info: dict, travel: Array, rack: Array) -> tuple[di
 
 
 def _join(m: _Model, parts: list, travel: Array, rack: Array, shape: tuple) -> CornerPose:
+    if len(parts) == 1 and len(shape) == 1:  # one block, already in shape (constants stay scalars)
+        k = {n: v for n, v in parts[0][0].items() if n != "feasible"}
+        return CornerPose(design=m.design, travel_mm=travel, rack_mm=rack, status_code=parts[0][2], _k=k,
+                          _info=parts[0][1])
+
     def cat(values):
         if isinstance(values[0], tuple):
             return tuple(cat([v[j] for v in values]) for j in range(3))
         arrs = [np.broadcast_to(np.asarray(v), np.shape(p[2])) for v, p in zip(values, parts)]
-        return np.concatenate(arrs).reshape(shape)
+        return (arrs[0] if len(arrs) == 1 else np.concatenate(arrs)).reshape(shape)
 
     keys = [n for n, v in parts[0][0].items() if n not in ("feasible",)]
     k = {n: cat([p[0][n] for p in parts]) for n in keys}
     info = {n: cat([p[1][n] for p in parts]) for n in parts[0][1]}
-    code = np.concatenate([p[2] for p in parts]).reshape(shape)
+    code = (parts[0][2] if len(parts) == 1 else np.concatenate([p[2] for p in parts])).reshape(shape)
     return CornerPose(design=m.design, travel_mm=travel.reshape(shape), rack_mm=rack.reshape(shape),
                       status_code=code, _k=k, _info=info)
