@@ -167,12 +167,6 @@ def message_at(r: CornerPose, i: tuple) -> str:
     if fail == _NONE:  # never seen: the root is bracketed inside the reach
         return f"Infeasible at {where}: the travel root did not converge in {MAX_STEPS} steps."
     other = beyond(m, rack, travel)
-    if other is None:
-        elsewhere = ""
-    else:
-        elsewhere = (f"; the design's assembly meets this travel only at a lower-arm angle of about "
-                     f"{other['theta']:.4f} rad, not connected to the design position at this rack: "
-                     + _obstacle(m, other, float(info["limit_theta"])))
     if not math.isfinite(reach):  # nothing at this rack is connected to the design position
         if fail == _EXTREMUM:
             why = ("the travel does not rise with the lower arm at its design angle (it is at an extremum there), "
@@ -180,7 +174,10 @@ def message_at(r: CornerPose, i: tuple) -> str:
         else:
             why = (f"{_loop_phrase(m, fail)} with the lower arm at its design angle (it misses by {gap:.3g} mm), so "
                    "no pose at this rack is connected to the design position")
-        return f"Infeasible at {where}: {why}{elsewhere}."
+        if other is not None:
+            why += (f"; the design's assembly meets this travel at a lower-arm angle of about {other['theta']:.4f} "
+                    "rad, not connected to the design position")
+        return f"Infeasible at {where}: {why}."
     limit = f"at this rack the wheel centre's travel is limited to {reach:.3f} mm"
     beyond_by = f"the target is {abs(travel - reach):.3g} mm beyond"
     if fail == _EXTREMUM:
@@ -199,15 +196,18 @@ def message_at(r: CornerPose, i: tuple) -> str:
         limit += f", where the {loop} reaches a toggle (its two assemblies merge; beyond it the loop cannot close)"
     if other is None:
         return f"Infeasible at {where}: out of reach; {limit}; {beyond_by}."
-    return f"Infeasible at {where}: not connected to the design position; {limit}; {beyond_by}{elsewhere}."
+    return (f"Infeasible at {where}: not connected to the design position at this rack; "
+            f"{_obstacle(other, float(info['limit_theta']))}; from the design position {limit}; {beyond_by}.")
 
 
-def _obstacle(m: _Model, other: dict, end: float) -> str:
+def _obstacle(other: dict, end: float) -> str:
     """What separates the reach from where the design's assembly meets the target."""
+    there = f"at a lower-arm angle of about {other['theta']:.4f} rad"
     if other["gap"] is None:
-        at = f"at lower-arm angle {end:.4f} rad" if math.isfinite(end) else "at the design angle"
-        return (f"the travel turns back {at} and meets it again only beyond that fold (the linkage assembles all "
-                "the way, but travel cannot drive it there)")
+        return (f"the travel turns back at lower-arm angle {end:.4f} rad, and the design's assembly meets this "
+                f"travel only beyond that fold, {there} (the linkage assembles all the way there, but moving the "
+                "wheel cannot take it there)")
     a, b, loop = other["gap"]
     name = "upper loop" if loop == _UPPER else "tie-rod loop"
-    return f"the linkage does not assemble between lower-arm angles {a:.4f} and {b:.4f} rad (the {name} cannot close there)"
+    return (f"the linkage does not assemble between lower-arm angles {a:.4f} and {b:.4f} rad (the {name} cannot "
+            f"close there), and the design's assembly meets this travel only beyond, {there}")
