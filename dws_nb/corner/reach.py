@@ -55,8 +55,11 @@ MAX_LCA_ANGLE_RAD = math.pi
 SIDE_CELLS = 96
 #: Sample cells of the upper loop's margin over [-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD] (once per design).
 UPPER_CELLS = 720
-#: Cells of the stretch from the last sample to a tie-rod toggle, sampled again for a fold.
-TIE_CELLS = 12
+#: Cells of a stretch sampled again: from the last sample to a tie-rod toggle (for a fold
+#: before it), or a cell across which the travel did not rise...
+SUB_CELLS = 12
+#: ... at most this deep.
+MAX_DEPTH = 2
 #: The travel rate at the side's end E is sampled this close to it in xi (at E itself, an
 #: upper toggle, it is undefined).
 XI_NEAR_END = 1e-6
@@ -69,12 +72,12 @@ MARGIN_RESOLUTION_MM = 1e-12
 #: ... an extremum of the travel to this: the travel there is flat, the error in it ~1e-20 mm
 #: (and the rate may touch zero tangentially, where regula falsi is only linear).
 FOLD_TOL_XI = 1e-10
+#: ... or until the travel there is within this (mm) of the extremum's.
+FOLD_TRAVEL_TOL_MM = 1e-12
 #: Illinois steps per end (superlinear: ~10 suffice from a sample cell).
 ROOT_STEPS = 80
-#: A local minimum of a sampled condition is refined when the parabola through it and its
-#: neighbours dips below this fraction of its value...
-DIP_FRACTION = 0.5
-#: ... by at most this many successive parabolic steps.
+#: A local minimum of a sampled condition that could reach zero is refined by at most this
+#: many successive parabolic (or golden-section) steps.
 DIP_STEPS = 12
 #: Problems solved one by one in Python floats below this count (a numpy call costs as
 #: much as ~20 scalar poses).
@@ -83,6 +86,10 @@ SCALAR_BELOW = 12
 CACHE_RACKS = 4096
 #: Racks whose reaches are sampled in one vectorised block.
 RACK_BLOCK = 128
+
+
+#: (internal) the end lies somewhere inside a cell: sample it again.
+_CELL = -1
 
 
 def _theta(A, E, xi):
@@ -122,9 +129,10 @@ def _value(o, g, x):
     return (g(x),)
 
 
-def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM):
+def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, wtol=0.0):
     """A root of ``g`` between ``a`` and ``b`` where ``ga > 0 >= gb``: the point on the
-    side where ``g > 0`` within ``tol`` of it (or where ``g <= gtol``), and ``g`` there."""
+    side where ``g > 0`` within ``tol`` of it (or where ``g <= gtol``, or ``g |b - a| <=
+    wtol``), and ``g`` there."""
     last = 0  # which side moved last: +1 a, -1 b
     for _ in range(ROOT_STEPS):
         denom = ga - gb
@@ -142,28 +150,29 @@ def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM):
         neg = o.not_(pos)
         b, gb, ga = o.where(neg, c, b), o.where(neg, gc, gb), o.where(o.and_(neg, last == -1), 0.5 * ga, ga)
         last = o.where(pos, 1, -1)
-        done = o.or_(abs(b - a) <= tol, ga <= gtol)
+        done = o.or_(abs(b - a) <= tol, ga <= gtol, ga * abs(b - a) <= wtol)
         if (done.all() if o.is_array else done):
             break
     return a, ga
 
 
 def _illinois_fold(o, g, a, b, ga, gb):
-    """:func:`_illinois` to :data:`FOLD_TOL_XI`, for an extremum of the travel."""
-    return _illinois(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0)
+    """:func:`_illinois` for an extremum of the travel: ``g`` is d travel / d xi, so the
+    travel at the root differs from that at ``a`` by about ``g |b - a|``."""
+    return _illinois(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0, FOLD_TRAVEL_TOL_MM)
 
 
-def _dip(o, g, a, x, b, fa, fx, fb):
+def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
     """Successive parabolic steps towards the minimum of ``g`` bracketed by ``a < x < b``
-    (``fx <= fa, fb``), stopping where ``g <= 0``: (found, where)."""
-    found = fx <= 0.0
+    (``fx <= fa, fb``), stopping where ``g <= floor``: (found, where)."""
+    found = fx <= floor
     for _ in range(DIP_STEPS):
         p, q = (x - a) * (fx - fb), (x - b) * (fx - fa)
         u = x - 0.5 * o.div((x - a) * p - (x - b) * q, p - q, math.nan)
         gold = o.where(x - a > b - x, x - 0.381966 * (x - a), x + 0.381966 * (b - x))
         u = o.where(o.and_(u > a, u < b, abs(u - x) > REACH_TOL_XI), u, gold)
         fu = g(u)
-        found_now = o.and_(o.not_(found), fu <= 0.0)
+        found_now = o.and_(o.not_(found), fu <= floor)
         # keep the bracket around the lowest point
         better = fu < fx
         left = u < x
@@ -197,7 +206,7 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
         o = V.SCALAR
         g = lambda x, E=E: _condition(o, m, _UPPER, 0.0, E, 0.0, x)  # noqa: E731
         for j in np.flatnonzero(cand):
-            found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1])
+            found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1], MARGIN_RESOLUTION_MM)
             if found:
                 first, xb, gb = j, x, g(x)
                 break
@@ -207,7 +216,7 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
         if first == f.size:
             ends.append((E, _HALF_TURN))
             continue
-        xe, _ = _illinois(o, g, float(xi[first - 1]), float(xb), float(f[first - 1]), float(gb))
+        xe = float(xb) if gb > 0.0 else _illinois(o, g, float(xi[first - 1]), float(xb), float(f[first - 1]), float(gb))[0]
         ends.append((float(_theta(0.0, E, xe)), _UPPER))
     (e_hi, k_hi), (e_lo, k_lo) = ends
     return e_lo, e_hi, k_lo, k_hi
@@ -215,23 +224,26 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
 
 def _dip_candidates(f: Array, first) -> Array:
     """Samples (rows x columns) that are a local minimum before the first failing one
-    (``first`` per row) and whose parabola through the neighbours dips towards zero."""
+    (``first`` per row) and could dip to zero in a neighbouring cell: with at most the
+    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too)."""
     fa, fm, fb = f[:, :-2], f[:, 1:-1], f[:, 2:]
-    curv = fa - 2.0 * fm + fb
-    with np.errstate(divide="ignore", invalid="ignore"):
-        low = fm - np.where(curv > 0.0, (fb - fa) ** 2 / (8.0 * curv), 0.0)
     cols = np.arange(1, f.shape[1] - 1)
-    cand = (fm <= fa) & (fm <= fb) & (low < DIP_FRACTION * fm) & (cols[None, :] + 1 < np.reshape(first, (-1, 1)))
+    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (cols[None, :] + 1 < np.reshape(first, (-1, 1)))
     out = np.zeros(f.shape, bool)
     out[:, 1:-1] = cand
     return out
 
 
-def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int) -> dict:
+def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0) -> dict:
     """Per row, where travel stops driving the linkage outwards on the arc ``A -> E``
     (``A`` assembles with the travel rising; at ``E`` the reach ends by ``kind_E`` if not
     before), from ``n + 1`` samples: the end's angle and kind, and the samples (angles,
-    travels, rates, the first that fails)."""
+    travels, rates, the first that fails).
+
+    A sample fails where a loop does not close, the travel rate is not positive, or the
+    travel did not rise from the previous sample (then something lies inside that cell: it
+    is sampled again, at most :data:`MAX_DEPTH` times deeper; if still nothing is found,
+    the reach ends, conservatively, at the cell's start)."""
     nr = racks.size
     xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
     th = _theta(A[:, None], E[:, None], xi[None, :])
@@ -244,33 +256,39 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int) -> 
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
     xi = xi[:-1]
-    ok = (fv > 0.0) & (gu <= CLOSE_TOL_MM) & (mt > 0.0)
-    ok[:, n] |= (kind_E == _TIE) & (fv[:, n] > 0.0)  # an arc ending at a tie-rod toggle: its margin is 0 at E
+    closed = (gu <= CLOSE_TOL_MM) & (mt > 0.0)
+    closed[:, n] |= kind_E == _TIE  # an arc ending at a tie-rod toggle: its margin is 0 at E
+    rising = np.ones(shape[:1] + (n + 1,), bool)
+    rising[:, 1:] = (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0
+    ok = closed & (fv > 0.0) & rising
     first = np.where(ok.all(axis=1), n + 1, np.argmin(ok, axis=1))
     rows = np.arange(nr)
     fc = np.minimum(first, n)
-    kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE,
-                                                np.where(gu[rows, fc] > CLOSE_TOL_MM, _UPPER, _EXTREMUM)))
+    kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE, np.where(
+        gu[rows, fc] > CLOSE_TOL_MM, _UPPER, np.where(fv[rows, fc] > 0.0, _CELL, _EXTREMUM))))
     a, b = xi[np.maximum(fc - 1, 0)], xi[fc]
     val = {_TIE: mt, _EXTREMUM: fv}
     prev = np.maximum(fc - 1, 0)
     ga = np.where(kind == _TIE, mt[rows, prev], fv[rows, prev])
     gb = np.where(kind == _TIE, mt[rows, fc], fv[rows, fc])
-    # a loop that opens and closes again, or a fold, between two samples before the first failure
-    for ck in (_TIE, _EXTREMUM):
+    # a loop that opens and closes again (or touches its toggle), or a fold, between two
+    # samples before the first failure
+    for ck, floor in ((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)):
         cand = _dip_candidates(val[ck], first)
         r, j = np.nonzero(cand)
         if r.size:
             f = val[ck]
             found, x = _batch(m, ck, A[r], E[r], racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
-                              f[r, j - 1], f[r, j], f[r, j + 1])
+                              f[r, j - 1], f[r, j], f[r, j + 1], np.full(r.size, floor))
             for ri, ji, xx in zip(r[found], j[found], x[found]):  # the earliest per row
                 if ji < first[ri]:
                     first[ri], kind[ri], a[ri], b[ri], ga[ri] = ji, ck, xi[ji - 1], xx, f[ri, ji - 1]
                     gb[ri] = _condition(V.SCALAR, m, ck, float(A[ri]), float(E[ri]), float(racks[ri]), float(xx))
-    # the ends: roots of their conditions in the brackets
+    # the ends: roots of their conditions in the brackets (a margin that only touches zero,
+    # to its resolution, ends it there)
     xe = np.ones(nr)
     empty = first == 0
+    fc = np.minimum(first, n)
     for ck in (_TIE, _EXTREMUM, _UPPER):
         sel = np.flatnonzero((kind == ck) & (first <= n) & ~empty)
         if not sel.size:
@@ -278,16 +296,28 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int) -> 
         args = (m, ck, A[sel], E[sel], racks[sel])
         if ck == _UPPER:  # (the arc lies inside the upper loop's interval: only at round-off)
             ga[sel], gb[sel] = _batch(*args, _value, a[sel])[0], _batch(*args, _value, b[sel])[0]
+        touch = gb[sel] > 0.0
+        xe[sel[touch]] = b[sel[touch]]
+        sel = sel[~touch]
+        args = (m, ck, A[sel], E[sel], racks[sel])
         xe[sel] = _batch(*args, _illinois_fold if ck == _EXTREMUM else _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
     xe[empty] = 0.0
     th_end = _theta(A, E, xe)
+    cell = np.flatnonzero(kind == _CELL)
+    if cell.size:  # the travel did not rise across a cell although both its samples are fine
+        th_end[cell], kind[cell] = th[cell, fc[cell] - 1], _EXTREMUM  # unless found inside:
+        if depth < MAX_DEPTH:
+            sub = _arc(m, th[cell, fc[cell] - 1], th[cell, fc[cell]], np.full(cell.size, _CELL), racks[cell],
+                       SUB_CELLS, depth + 1)
+            hit = sub["kind"] != _CELL
+            th_end[cell[hit]], kind[cell[hit]] = sub["theta"][hit], sub["kind"][hit]
     tie = np.flatnonzero((kind == _TIE) & ~empty & (first <= n))
-    if tie.size and n > TIE_CELLS:
+    if tie.size and depth < MAX_DEPTH:
         # near a tie-rod toggle the pose goes like the square root of the distance to it: the
         # travel may turn back (and again) between the last sample and it; sample that stretch
         # again, regular in the square root, for a fold first
         start = th[tie, np.maximum(first[tie] - 1, 0)]
-        sub = _arc(m, start, th_end[tie], np.full(tie.size, _TIE), racks[tie], TIE_CELLS)
+        sub = _arc(m, start, th_end[tie], np.full(tie.size, _TIE), racks[tie], SUB_CELLS, depth + 1)
         th_end[tie], kind[tie] = sub["theta"], sub["kind"]
     return {"theta": th_end, "kind": kind, "empty": empty, "first": first, "th": th, "tr": tr, "vz": vz,
             "mt": mt, "gu": gu}

@@ -54,7 +54,8 @@ from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR
 from .design import Design
 from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _NONE, _TIE, _UPPER, _kinematics
 from .model import (
-    CHUNK, MAX_STEPS, MIN_TRAVEL_RATE_MM_PER_RAD, STEEP_TRAVEL_TOL_MM, TOGGLE_TOL_MM, TRAVEL_TOL_MM, _Model, model,
+    CHUNK, MAX_STEPS, MIN_TRAVEL_RATE_MM_PER_RAD, STEEP_TRAVEL_TOL_MM, TOGGLE_TOL_MM, TRAVEL_TOL_MM, UNPOLISHED_TOL_MM,
+    _Model, model,
 )
 from .reach import reach, reach_at
 from .result import CornerPose
@@ -142,14 +143,15 @@ def _root_scalar(m: _Model, travel: float, rack: float) -> dict:
     return _info_out(_NONE, math.nan, math.nan, math.nan)
 
 
-def _root_array(m: _Model, travel: Array, rack: Array) -> dict:
+def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     """:func:`_root_scalar` on 1-D arrays: the reach once per distinct rack, then the
-    iteration on the elements inside it, only on those not yet met."""
+    iteration on the elements inside it, only on those not yet met, for at most ``steps``
+    evaluations: the info, and what :func:`_iterate` leaves."""
     o = V.ARRAY
     n = travel.size
     if n == 0:
         return _info_out(np.zeros(0, np.int8), *(np.zeros(0),) * 3) | {"theta": np.zeros(0), "theta_met": np.zeros(0),
-                                                                          "converged": np.zeros(0, bool)}
+                                                                          "converged": np.zeros(0, bool)}, None
     uniq, inv = np.unique(rack, return_inverse=True)
     Rr = reach(m, uniq)
     R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
@@ -160,7 +162,7 @@ def _root_array(m: _Model, travel: Array, rack: Array) -> dict:
             "gap": np.where(out & R["empty"], R["gap0"], np.nan), "limit_theta": np.where(out, limit, np.nan)}
     idx = np.flatnonzero(~out)
     if not idx.size:
-        return info
+        return info, None
     KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
     row, t, r = inv[idx], travel[idx], rack[idx]
     lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
@@ -174,15 +176,60 @@ def _root_array(m: _Model, travel: Array, rack: Array) -> dict:
     c = np.minimum(lo, KT.shape[1] - 2)
     a, b = KTh[row, c], KTh[row, c + 1]
     x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
-    for _ in range(MAX_STEPS):
+    return info, _iterate(m, info, idx, t, r, x, a, b, steps)
+
+
+def _iterate(m: _Model, info: dict, idx, t, r, x, a, b, steps: int):
+    """The Newton iteration on the elements ``idx`` (their targets, racks, angles and
+    brackets), at most ``steps`` evaluations; those met go into ``info``.  The rest after
+    the last step: ``(idx, t, r, next angle, a, b)``, or None."""
+    o = V.ARRAY
+    for _ in range(steps):
         met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, r), m.W0[2] + t, a, b)
         done = idx[met]
         info["theta"][done], info["theta_met"][done], info["converged"][done] = polish[met], x[met], True
         keep = ~met
         if not keep.any():
-            break
+            return None
         idx, t, r, x, a, b = idx[keep], t[keep], r[keep], nxt[keep], a[keep], b[keep]
-    return info
+    return idx, t, r, x, a, b
+
+
+def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Array]:
+    """One block: the travel roots, then every output of the pose.  After one Newton step
+    from the starting guess the pose is evaluated in full at once; where that step met the
+    target to :data:`UNPOLISHED_TOL_MM` it is kept (no polishing evaluation: one basic pose
+    fewer per element), elsewhere the iteration goes on and those are evaluated again."""
+    info, rest = _root_array(m, travel, rack, steps=1)
+    if rest is not None:
+        idx, t, r, x, a, b = rest
+        info["theta"][idx], info["theta_met"][idx] = x, x
+    k = _kinematics(V.ARRAY, m, info["theta"], rack, full=True)
+    if rest is not None:
+        f = k["W"][2][idx] - (m.W0[2] + t)
+        good = k["feasible"][idx] & (np.abs(f) <= UNPOLISHED_TOL_MM)
+        info["converged"][idx[good]] = True
+        bad = ~good
+        if bad.any():
+            sub = idx[bad]
+            info["theta"][sub] = info["theta_met"][sub] = np.nan
+            _iterate(m, info, sub, t[bad], r[bad], x[bad], a[bad], b[bad], MAX_STEPS)
+            again = sub[info["converged"][sub]]
+            _scatter(k, _kinematics(V.ARRAY, m, info["theta"][again], rack[again], full=True), again)
+    return _finish_array(m, info, travel, rack, k)
+
+
+def _scatter(k: dict, sub: dict, idx) -> None:
+    """Put the poses ``sub`` (of the elements ``idx``) into ``k``, in place."""
+    def put(c, v):
+        if np.ndim(c) == 0 and np.ndim(v) == 0 and c == v:  # a constant (the rack's x, z)
+            return c
+        c = np.array(np.broadcast_to(c, k["feasible"].shape))
+        c[idx] = v
+        return c
+
+    for n, v in sub.items():
+        k[n] = tuple(put(c, w) for c, w in zip(k[n], v)) if isinstance(v, tuple) else put(k[n], v)
 
 
 def _model(design: Design) -> _Model:
@@ -234,7 +281,7 @@ def solve(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) 
     tf = np.ascontiguousarray(np.broadcast_to(t, shape), dtype=np.float64).reshape(-1)
     rf = np.ascontiguousarray(np.broadcast_to(r, shape), dtype=np.float64).reshape(-1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        parts = [_finish_array(m, _root_array(m, tf[s], rf[s]), tf[s], rf[s]) for s in _blocks(tf.size)]
+        parts = [_solve_array(m, tf[s], rf[s]) for s in _blocks(tf.size)]
     return _join(m, parts, tf, rf, shape)
 
 
@@ -321,9 +368,11 @@ def _undefined_rates(k: dict) -> dict:
     return k
 
 
-def _finish_array(m: _Model, info: dict, travel: Array, rack: Array) -> tuple[dict, dict, Array]:
+def _finish_array(m: _Model, info: dict, travel: Array, rack: Array, k: dict | None = None) -> tuple[dict, dict, Array]:
+    """Status and rates of the poses at ``info["theta"]`` (``k``: their full evaluation, if done)."""
     o = V.ARRAY
-    k = _kinematics(o, m, info["theta"], rack, full=True)
+    if k is None:
+        k = _kinematics(o, m, info["theta"], rack, full=True)
     back = info["converged"] & ~k["feasible"]
     if back.any():  # the final Newton polish stepped past a toggle: keep the met angle there
         info = dict(info, theta=np.where(back, info["theta_met"], info["theta"]))
