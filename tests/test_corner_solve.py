@@ -259,13 +259,15 @@ def test_reach_is_the_part_of_the_branch_connected_to_the_design(name, rack):
 
 #: Random designs for the reach check (the issue's fuzz run used 200: DWS_REACH_DESIGNS=200).
 REACH_DESIGNS = int(os.environ.get("DWS_REACH_DESIGNS", "30"))
+#: Their seed (DWS_REACH_SEED for another draw).
+REACH_SEED = int(os.environ.get("DWS_REACH_SEED", "9"))
 #: Racks of the check, as fractions of each preset's rack range.
 REACH_RACKS = (-1.5, -0.5, 0.0, 0.75, 1.5)
 #: The independent scan's step in the lower arm's angle (rad).
 SCAN_STEP = 1e-4
 
 
-def _random_designs(n, seed=9):
+def _random_designs(n, seed=REACH_SEED):
     """The presets' hardpoints each moved by up to 30 mm (seeded); designs that fail to load are skipped."""
     rng = np.random.default_rng(seed)
     out = []

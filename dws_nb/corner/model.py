@@ -28,7 +28,7 @@ Array = NDArray[np.float64]
 TRAVEL_TOL_MM = 1e-9
 #: A travel root met to this (mm) after one Newton step from its starting guess is kept as
 #: it is (else it is iterated on and polished).
-UNPOLISHED_TOL_MM = 1e-11
+UNPOLISHED_TOL_MM = 5e-11
 #: Near a toggle the travel goes like the square root of the lower arm's distance to it,
 #: so steeply that neighbouring floats of the angle may differ by more than TRAVEL_TOL_MM
 #: in travel; there (the root's bracket closed to a few floats) the target is met to this (mm).

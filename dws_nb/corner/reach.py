@@ -52,9 +52,9 @@ Array = NDArray[np.float64]
 #: half a turn.
 MAX_LCA_ANGLE_RAD = math.pi
 #: Sample cells per side (0 -> E) per rack: each side costs SIDE_CELLS + 2 poses.
-SIDE_CELLS = 96
+SIDE_CELLS = 64
 #: Sample cells of the upper loop's margin over [-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD] (once per design).
-UPPER_CELLS = 720
+UPPER_CELLS = 360
 #: Cells of a stretch sampled again: from the last sample to a tie-rod toggle (for a fold
 #: before it), or a cell across which the travel did not rise...
 SUB_CELLS = 12
@@ -323,6 +323,16 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
             "mt": mt, "gu": gu}
 
 
+def _travel_rate(m: _Model, theta: Array, racks: Array) -> tuple[Array, Array]:
+    """The travel (mm) and d travel / d theta (mm/rad) at these angles and racks."""
+    if theta.size < SCALAR_BELOW:
+        ks = [_kinematics(V.SCALAR, m, float(t), float(r)) for t, r in zip(theta, racks)]
+        return np.array([k["W"][2] - m.W0[2] for k in ks]), np.array([k["vWz"] for k in ks])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = _kinematics(V.ARRAY, m, theta, racks)
+    return k["W"][2] - m.W0[2], k["vWz"]
+
+
 def _sides(m: _Model, racks: Array) -> dict:
     """Both sides of the reach (0 -> E_hi, then 0 -> E_lo) at each rack, as rows ``2 x racks``:
     the end (theta, kind, travel) and the samples up to it (theta, travel, d theta / d
@@ -334,10 +344,8 @@ def _sides(m: _Model, racks: Array) -> dict:
     E = np.repeat([e_hi, e_lo], nr)
     arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ke = _kinematics(V.ARRAY, m, th_end, racks2)
-    tr_end = ke["W"][2] - m.W0[2]
-    slope_end = np.where(kind == _HALF_TURN, 1.0 / ke["vWz"], np.where(kind == _EXTREMUM, np.nan, 0.0))
+    tr_end, vz_end = _travel_rate(m, th_end, racks2)
+    slope_end = np.where(kind == _HALF_TURN, 1.0 / vz_end, np.where(kind == _EXTREMUM, np.nan, 0.0))
     # the samples up to the end, the end repeated beyond it
     last = np.where(first > n, n, first)
     keep = (np.arange(n + 1)[None, :] < last[:, None]) & ((arc["th"] - th_end[:, None]) * E[:, None] < 0.0)

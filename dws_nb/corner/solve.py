@@ -123,28 +123,42 @@ def _info_out(fail, reach, limit, gap) -> dict:
             "gap": gap, "limit_theta": limit}
 
 
-def _root_scalar(m: _Model, travel: float, rack: float) -> dict:
-    """The travel root on the reach at this rack, or why there is none."""
+def _met(theta: float, theta_met: float) -> dict:
+    return {"theta": theta, "theta_met": theta_met, "converged": True, "fail": _NONE, "reach": math.nan,
+            "gap": math.nan, "limit_theta": math.nan}
+
+
+def _solve_scalar(m: _Model, travel: float, rack: float) -> CornerPose:
+    """One point: the travel root on the reach at this rack (or why there is none), by the
+    same steps as :func:`_solve_array` (so that a batch equals a loop)."""
     o = V.SCALAR
     R = reach_at(m, rack)
     out, fail, reach, limit = _out_of_reach(o, travel, R)
     if out:
-        return _info_out(int(fail), float(reach), float(limit), float(R["gap0"]) if R["empty"] else math.nan)
+        info = _info_out(int(fail), float(reach), float(limit), float(R["gap0"]) if R["empty"] else math.nan)
+        return _finish_scalar(m, info, travel, rack)
     KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
     c = min(max(int(np.searchsorted(KT, travel, side="right")) - 1, 0), KT.size - 2)
     a, b = float(KTh[c]), float(KTh[c + 1])
     x = _guess(o, travel, float(KT[c]), float(KT[c + 1]), a, b, float(KS[c]), float(KS[c + 1]))
+    target = m.W0[2] + travel
+    x0 = x
+    met, polish, x, a, b = _step(o, x0, _kinematics(o, m, x0, rack), target, a, b)
+    if met:
+        return _finish_scalar(m, _met(polish, x0), travel, rack)
+    k = _kinematics(o, m, x, rack, full=True)
+    if k["feasible"] and abs(k["W"][2] - target) <= UNPOLISHED_TOL_MM:
+        return _finish_scalar(m, _met(x, x), travel, rack, k)
     for _ in range(MAX_STEPS):
-        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, rack), m.W0[2] + travel, a, b)
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, rack), target, a, b)
         if met:
-            return {"theta": polish, "theta_met": x, "converged": True, "fail": _NONE, "reach": math.nan,
-                    "gap": math.nan, "limit_theta": math.nan}
+            return _finish_scalar(m, _met(polish, x), travel, rack)
         x = nxt
-    return _info_out(_NONE, math.nan, math.nan, math.nan)
+    return _finish_scalar(m, _info_out(_NONE, math.nan, math.nan, math.nan), travel, rack)
 
 
 def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
-    """:func:`_root_scalar` on 1-D arrays: the reach once per distinct rack, then the
+    """The travel roots of :func:`_solve_array`, on 1-D arrays: the reach once per distinct rack, then the
     iteration on the elements inside it, only on those not yet met, for at most ``steps``
     evaluations: the info, and what :func:`_iterate` leaves."""
     o = V.ARRAY
@@ -152,7 +166,10 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     if n == 0:
         return _info_out(np.zeros(0, np.int8), *(np.zeros(0),) * 3) | {"theta": np.zeros(0), "theta_met": np.zeros(0),
                                                                           "converged": np.zeros(0, bool)}, None
-    uniq, inv = np.unique(rack, return_inverse=True)
+    if rack[0] == rack.min() == rack.max():  # one rack (a travel sweep): no sort
+        uniq, inv = rack[:1], np.zeros(n, np.intp)
+    else:
+        uniq, inv = np.unique(rack, return_inverse=True)
     Rr = reach(m, uniq)
     R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
                                        "empty", "empty_kind", "gap0")}
@@ -165,15 +182,18 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
         return info, None
     KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
     row, t, r = inv[idx], travel[idx], rack[idx]
-    lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
-    while True:  # per element, the sample cell of its target: KT[lo] <= t < KT[hi]
-        wide = hi - lo > 1
-        if not wide.any():
-            break
-        mid = (lo + hi) // 2
-        go = KT[row, mid] <= t
-        lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
-    c = np.minimum(lo, KT.shape[1] - 2)
+    if uniq.size == 1:
+        lo = np.searchsorted(KT[0], t, side="right") - 1
+    else:
+        lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
+        while True:  # per element, the sample cell of its target: KT[lo] <= t < KT[hi]
+            wide = hi - lo > 1
+            if not wide.any():
+                break
+            mid = (lo + hi) // 2
+            go = KT[row, mid] <= t
+            lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
+    c = np.clip(lo, 0, KT.shape[1] - 2)
     a, b = KTh[row, c], KTh[row, c + 1]
     x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
     return info, _iterate(m, info, idx, t, r, x, a, b, steps)
@@ -276,8 +296,7 @@ def solve(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) 
     m = _model(design)
     t, r, shape = inputs(travel_mm, rack_mm)
     if shape == ():
-        info = _root_scalar(m, float(t), float(r))
-        return _finish_scalar(m, info, float(t), float(r))
+        return _solve_scalar(m, float(t), float(r))
     tf = np.ascontiguousarray(np.broadcast_to(t, shape), dtype=np.float64).reshape(-1)
     rf = np.ascontiguousarray(np.broadcast_to(r, shape), dtype=np.float64).reshape(-1)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -334,10 +353,11 @@ def _status(o, k: dict, converged):
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
-def _finish_scalar(m: _Model, info: dict, travel: float, rack: float) -> CornerPose:
+def _finish_scalar(m: _Model, info: dict, travel: float, rack: float, k: dict | None = None) -> CornerPose:
     o = V.SCALAR
     if info["converged"]:
-        k = _kinematics(o, m, info["theta"], rack, full=True)
+        if k is None:
+            k = _kinematics(o, m, info["theta"], rack, full=True)
         if not k["feasible"]:  # the final Newton polish stepped past a toggle: keep the met angle
             info = dict(info, theta=info["theta_met"])
             k = _kinematics(o, m, info["theta"], rack, full=True)
