@@ -87,22 +87,32 @@ def _out_of_reach(o, travel, R):
 
 def _guess(o, travel, T0, T1, th0, th1, s0, s1):
     """The starting angle in the sample cell ``[th0, th1]`` (travels ``T0 <= travel <= T1``,
-    d theta / d travel ``s0``, ``s1``): cubic Hermite inverse interpolation, linear where a
-    slope is undefined (a fold of the travel at an end of the reach)."""
+    d theta / d travel ``s0``, ``s1``): cubic Hermite inverse interpolation; where a slope is
+    undefined (an end of the reach at a fold of the travel), the inverse of a parabola with
+    its vertex there."""
     h = T1 - T0
     t = o.minimum(o.maximum(o.div(travel - T0, h, 0.0), 0.0), 1.0)
     t2 = t * t
     t3 = t2 * t
     herm = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + t) * h * s0 + (-2 * t3 + 3 * t2) * th1 + (t3 - t2) * h * s1
     herm = o.minimum(o.maximum(herm, th0), th1)
-    return o.where(o.and_(s0 == s0, s1 == s1), herm, th0 + t * (th1 - th0))
+    # at a fold the travel is quadratic in the angle: invert that
+    fold_hi = th1 - (th1 - th0) * o.sqrt(1.0 - t)
+    fold_lo = th0 + (th1 - th0) * o.sqrt(t)
+    return o.where(s1 == s1, o.where(s0 == s0, herm, fold_lo), fold_hi)
 
 
-def _step(o, x, k: dict, target_z, a, b):
+def _step(o, x, k: dict, target_z, a, b, toggle, fold):
     """One step of the safeguarded Newton iteration at ``x`` (the pose ``k`` there) towards
     the wheel centre's height ``target_z`` inside the bracket ``(a, b)``: (met, polished
     angle, next angle, a, b).  Inside the reach the linkage closes; a point that does not
-    (within round-off of an end) counts as beyond the nearer end (the reach contains 0)."""
+    (within round-off of an end) counts as beyond the nearer end (the reach contains 0).
+
+    In the cell next to an end of the reach at a toggle (``toggle``: its angle, else NaN)
+    the travel goes like the square root of the distance to it: the Newton step is taken in
+    ``u = sqrt|toggle - theta|``, where the travel is smooth (quadratic convergence); in
+    the cell next to an end at a fold (``fold``: the wheel centre's height there, else NaN),
+    on the square root of the travel's distance to the fold's."""
     f = k["W"][2] - target_z
     feas = k["feasible"]
     f = o.where(feas, f, o.where(x < 0.0, -1.0, 1.0))
@@ -111,11 +121,33 @@ def _step(o, x, k: dict, target_z, a, b):
     vz = k["vWz"]
     rising = o.and_(feas, vz > MIN_TRAVEL_RATE_MM_PER_RAD)
     newton = x - o.div(f, o.where(rising, vz, 0.0), math.nan)
+    sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
+    u = o.sqrt(abs(toggle - x))
+    u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
+    newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
+    # next to a fold (its travel ``fold``) the travel goes like the square of the distance to
+    # it: Newton on sqrt|fold - travel|, which is smooth there
+    d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
+    d_t = abs(fold - target_z)
+    step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
+    newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
     steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
     met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
     polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM), newton, x)
     nxt = o.where(o.and_(newton > a, newton < b), newton, 0.5 * (a + b))
     return met, polish, nxt, a, b
+
+
+def _ends(o, R, th0, th1, w0z):
+    """For the sample cell ``[th0, th1]``: the angle of an end of the reach at a toggle that
+    it touches, and the wheel centre's height at an end at a fold that it touches (else NaN)."""
+    hi, lo = th1 == R["theta_hi"], th0 == R["theta_lo"]
+    toggle_hi, toggle_lo = o.or_(R["kind_hi"] == _UPPER, R["kind_hi"] == _TIE), o.or_(R["kind_lo"] == _UPPER,
+                                                                                      R["kind_lo"] == _TIE)
+    toggle = o.where(o.and_(hi, toggle_hi), R["theta_hi"], o.where(o.and_(lo, toggle_lo), R["theta_lo"], math.nan))
+    fold = o.where(o.and_(hi, R["kind_hi"] == _EXTREMUM), w0z + R["travel_hi"],
+                   o.where(o.and_(lo, R["kind_lo"] == _EXTREMUM), w0z + R["travel_lo"], math.nan))
+    return toggle, fold
 
 
 def _info_out(fail, reach, limit, gap) -> dict:
@@ -141,16 +173,16 @@ def _solve_scalar(m: _Model, travel: float, rack: float) -> CornerPose:
     c = min(max(int(np.searchsorted(KT, travel, side="right")) - 1, 0), KT.size - 2)
     a, b = float(KTh[c]), float(KTh[c + 1])
     x = _guess(o, travel, float(KT[c]), float(KT[c + 1]), a, b, float(KS[c]), float(KS[c + 1]))
-    target = m.W0[2] + travel
+    target, (toggle, fold) = m.W0[2] + travel, _ends(o, R, a, b, m.W0[2])
     x0 = x
-    met, polish, x, a, b = _step(o, x0, _kinematics(o, m, x0, rack), target, a, b)
+    met, polish, x, a, b = _step(o, x0, _kinematics(o, m, x0, rack), target, a, b, toggle, fold)
     if met:
         return _finish_scalar(m, _met(polish, x0), travel, rack)
     k = _kinematics(o, m, x, rack, full=True)
     if k["feasible"] and abs(k["W"][2] - target) <= UNPOLISHED_TOL_MM:
         return _finish_scalar(m, _met(x, x), travel, rack, k)
     for _ in range(MAX_STEPS):
-        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, rack), target, a, b)
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, rack), target, a, b, toggle, fold)
         if met:
             return _finish_scalar(m, _met(polish, x), travel, rack)
         x = nxt
@@ -196,23 +228,27 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     c = np.clip(lo, 0, KT.shape[1] - 2)
     a, b = KTh[row, c], KTh[row, c + 1]
     x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
-    return info, _iterate(m, info, idx, t, r, x, a, b, steps)
+    ends = _ends(o, {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo",
+                                                  "travel_hi")}, a, b, m.W0[2])
+    return info, _iterate(m, info, idx, t, r, x, a, b, ends, steps)
 
 
-def _iterate(m: _Model, info: dict, idx, t, r, x, a, b, steps: int):
-    """The Newton iteration on the elements ``idx`` (their targets, racks, angles and
-    brackets), at most ``steps`` evaluations; those met go into ``info``.  The rest after
-    the last step: ``(idx, t, r, next angle, a, b)``, or None."""
+def _iterate(m: _Model, info: dict, idx, t, r, x, a, b, ends, steps: int):
+    """The Newton iteration on the elements ``idx`` (their targets, racks, angles, brackets
+    and the ends their cells touch, see :func:`_ends`), at most ``steps`` evaluations; those
+    met go into ``info``.  The rest after the last step: ``(idx, t, r, next angle, a, b,
+    ends)``, or None."""
     o = V.ARRAY
     for _ in range(steps):
-        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, r), m.W0[2] + t, a, b)
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, r), m.W0[2] + t, a, b, *ends)
         done = idx[met]
         info["theta"][done], info["theta_met"][done], info["converged"][done] = polish[met], x[met], True
         keep = ~met
         if not keep.any():
             return None
         idx, t, r, x, a, b = idx[keep], t[keep], r[keep], nxt[keep], a[keep], b[keep]
-    return idx, t, r, x, a, b
+        ends = tuple(e[keep] for e in ends)
+    return idx, t, r, x, a, b, ends
 
 
 def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Array]:
@@ -222,7 +258,7 @@ def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Arr
     fewer per element), elsewhere the iteration goes on and those are evaluated again."""
     info, rest = _root_array(m, travel, rack, steps=1)
     if rest is not None:
-        idx, t, r, x, a, b = rest
+        idx, t, r, x, a, b, ends = rest
         info["theta"][idx], info["theta_met"][idx] = x, x
     k = _kinematics(V.ARRAY, m, info["theta"], rack, full=True)
     if rest is not None:
@@ -233,7 +269,7 @@ def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Arr
         if bad.any():
             sub = idx[bad]
             info["theta"][sub] = info["theta_met"][sub] = np.nan
-            _iterate(m, info, sub, t[bad], r[bad], x[bad], a[bad], b[bad], MAX_STEPS)
+            _iterate(m, info, sub, t[bad], r[bad], x[bad], a[bad], b[bad], tuple(e[bad] for e in ends), MAX_STEPS)
             again = sub[info["converged"][sub]]
             _scatter(k, _kinematics(V.ARRAY, m, info["theta"][again], rack[again], full=True), again)
     return _finish_array(m, info, travel, rack, k)
