@@ -363,3 +363,42 @@ def test_every_travel_of_the_reach_is_solved_and_none_beyond():
     print(f"reach check: {len(designs)} designs, {len(REACH_RACKS)} racks, {checked} travels inside, "
           f"{outside} beyond, {len(failures)} failures")
     assert not failures, "\n".join(failures[:20])
+
+
+def _angles(msg, before):
+    return [float(x) for x in re.search(before + r" (-?[0-9.]+)(?: and (-?[0-9.]+))? rad", msg).groups() if x]
+
+
+def test_a_travel_beyond_a_gap_is_not_connected_and_the_message_says_where():
+    """The paper's corner at rack -20: the tie-rod loop opens at 51.36 mm of travel and closes
+    again further on, where the design's assembly meets 53 mm: not connected, and the message's
+    angles are true (checked with the closed-form pose at given angles)."""
+    d = dws_nb.load_preset("paper_baseline")
+    r = S.solve(d, 53.0, -20.0)
+    assert r.status == "infeasible" and "misses by" not in r.message
+    assert r.message.startswith("Infeasible at travel 53 mm, rack -20 mm: not connected to the design position")
+    a, b = _angles(r.message, "does not assemble between lower-arm angles")
+    (theta,) = _angles(r.message, "at a lower-arm angle of about")
+    at = lambda x: S.solve_lca_angle(d, x, -20.0)  # noqa: E731
+    assert at(a - 1e-4).status == "ok" and at(b + 1e-4).status == "ok"
+    assert not at(np.linspace(a + 1e-4, b - 1e-4, 200)).ok.any()
+    assert b < theta and at(theta).travel_mm == pytest.approx(53.0, abs=0.5)
+    assert "limited to 51.359 mm" in r.message and "the tie-rod loop reaches a toggle" in r.message
+
+
+def test_a_travel_beyond_a_fold_is_not_connected_and_the_message_says_where():
+    """A random design (the paper's corner moved) whose travel at rack 0 turns back at 59.5 mm and
+    meets 60 mm again beyond that fold, the linkage assembling all the way."""
+    d = _random_designs(13)[12][1]
+    r = S.solve(d, 60.0, 0.0)
+    assert r.status == "infeasible"
+    (fold,) = _angles(r.message, "the travel turns back at lower-arm angle")
+    (theta,) = _angles(r.message, "at a lower-arm angle of about")
+    limit = _number(r.message, "limited to")
+    at = lambda x: S.solve_lca_angle(d, x, 0.0)  # noqa: E731
+    path = at(np.linspace(fold, theta, 400))
+    assert path.ok.all()  # assembles all the way from the fold to where it meets 60 mm
+    assert path.travel_mm.max() == pytest.approx(60.0, abs=0.5) and path.travel_mm.min() < limit - 0.1
+    assert at(fold).travel_mm == pytest.approx(limit, abs=1e-3)
+    assert at(fold - 1e-3).travel_mm < limit and at(fold + 1e-3).travel_mm < limit  # a maximum
+    assert S.solve(d, limit - 1e-3, 0.0).status == "ok"

@@ -20,12 +20,19 @@ three, found by sampling then bracketing:
 - per rack and side, samples at ``theta = E (1 - (1 - xi)^2)``, ``xi = j / n``: uniform in
   ``sqrt(E - theta)`` near ``E``, where the pose goes like the square root of the distance
   to the upper loop's toggle, so that in ``xi`` every quantity is smooth up to ``E``;
-- the first sample where a condition fails brackets an end; a local minimum of ``m_t`` or
-  of the travel rate between samples whose parabola dips towards zero (a loop that opens
-  and closes again, or a fold of the travel, between two samples) is refined by
-  successive parabolic steps and, if it crosses zero, brackets an earlier end;
+- a sample fails where a loop does not close, the travel rate is not positive, or the
+  travel did not rise from the previous sample; the first that fails brackets an end (in
+  the last case the cell is sampled again, at most :data:`MAX_DEPTH` times deeper, and if
+  nothing is found there the reach ends, conservatively, at the cell's start);
+- a sampled local minimum of ``m_t`` or of the travel rate that could reach zero within a
+  neighbouring cell (at the steeper neighbouring slope: V-shaped dips too) is refined by
+  successive parabolic steps and, if it reaches zero (a loop that opens and closes again,
+  or only touches its toggle, or a fold of the travel, between two samples), brackets an
+  earlier end;
 - the end is the root of its condition in the bracket, by Illinois regula falsi in
-  ``xi`` to :data:`REACH_TOL_XI`, on the side where the condition still holds.
+  ``xi`` to :data:`REACH_TOL_XI`, on the side where the condition still holds; before a
+  tie-rod toggle (where the pose goes like the square root of the distance to it) the
+  stretch from the last sample is sampled again, regular in that square root, for a fold.
 
 The samples inside the reach also serve as the travel root's table of starting guesses
 (:mod:`dws_nb.corner.solve`).  A reach is cached per (design, rack) in the prepared model;
@@ -449,9 +456,11 @@ def _edge(m: _Model, rack: float, good: float, bad: float) -> float:
 
 def beyond(m: _Model, rack: float, travel: float) -> dict | None:
     """Whether the design's branch meets ``travel`` at this rack outside the reach: None, or
-    ``theta`` (about where, rad), and what lies between the reach and it: ``gap`` (the
-    angles where the linkage stops and starts assembling again, the loop that does not close
-    half-way) or None (the linkage assembles all the way; the travel turns back first)."""
+    ``theta`` (about where, rad), ``end`` (the end of the reach on its side, rad), and what
+    lies between the reach and it: ``gap`` (the
+    angles where the linkage stops and starts assembling again, NaN for the second where the
+    span is narrower than the samples, and the loop that does not close there) or None (at
+    the samples between, the linkage assembles: the travel turns back first)."""
     row = reach_at(m, rack)
     th, feas, tr = _scan(m, rack)
     lo, hi = row["theta_lo"], row["theta_hi"]
@@ -465,11 +474,13 @@ def beyond(m: _Model, rack: float, travel: float) -> dict | None:
     j = cells[np.argmin(np.abs(th[cells]))]
     t0, t1 = tr[j], tr[j + 1]
     theta = float(th[j] + (th[j + 1] - th[j]) * ((travel - t0) / (t1 - t0) if t1 != t0 else 0.0))
-    start = hi if theta > 0 else lo
+    start, kind = (hi, row["kind_hi"]) if theta > 0 else (lo, row["kind_lo"])
     span = (th > min(start, theta)) & (th < max(start, theta))
     off = np.flatnonzero(span & ~feas)
     if not off.size:
-        return {"theta": theta, "gap": None}
+        if kind in (_UPPER, _TIE) and not row["empty"]:  # a loop toggles there: a gap narrower than the samples
+            return {"theta": theta, "end": float(start), "gap": (float(start), math.nan, int(kind))}
+        return {"theta": theta, "end": float(start), "gap": None}
     # the first span where the linkage does not assemble, outwards from the reach: its edges
     step = 1 if theta > 0 else -1
     i0 = off[0] if theta > 0 else off[-1]
@@ -480,4 +491,4 @@ def beyond(m: _Model, rack: float, travel: float) -> dict | None:
     b = _edge(m, rack, float(th[i + step]), float(th[i]))
     k = _kinematics(V.SCALAR, m, 0.5 * (a + b), rack)
     loop = _UPPER if k["gap_u"] > CLOSE_TOL_MM else _TIE
-    return {"theta": theta, "gap": (min(a, b), max(a, b), loop)}
+    return {"theta": theta, "end": float(start), "gap": (min(a, b), max(a, b), loop)}

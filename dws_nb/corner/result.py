@@ -197,17 +197,19 @@ def message_at(r: CornerPose, i: tuple) -> str:
     if other is None:
         return f"Infeasible at {where}: out of reach; {limit}; {beyond_by}."
     return (f"Infeasible at {where}: not connected to the design position at this rack; "
-            f"{_obstacle(other, float(info['limit_theta']))}; from the design position {limit}; {beyond_by}.")
+            f"{_obstacle(other)}; from the design position {limit}; {beyond_by}.")
 
 
-def _obstacle(other: dict, end: float) -> str:
+def _obstacle(other: dict) -> str:
     """What separates the reach from where the design's assembly meets the target."""
     there = f"at a lower-arm angle of about {other['theta']:.4f} rad"
     if other["gap"] is None:
-        return (f"the travel turns back at lower-arm angle {end:.4f} rad, and the design's assembly meets this "
-                f"travel only beyond that fold, {there} (the linkage assembles all the way there, but moving the "
-                "wheel cannot take it there)")
+        return (f"the travel turns back at lower-arm angle {other['end']:.4f} rad, and the design's assembly meets this "
+                f"travel only beyond that fold, {there} (moving the wheel from the design position cannot take "
+                "the linkage there)")
     a, b, loop = other["gap"]
     name = "upper loop" if loop == _UPPER else "tie-rod loop"
-    return (f"the linkage does not assemble between lower-arm angles {a:.4f} and {b:.4f} rad (the {name} cannot "
-            f"close there), and the design's assembly meets this travel only beyond, {there}")
+    between = f"between lower-arm angles {a:.4f} and {b:.4f} rad" if math.isfinite(b) else \
+        f"just beyond lower-arm angle {a:.4f} rad"
+    return (f"the linkage does not assemble {between} (the {name} cannot close there), and the design's assembly "
+            f"meets this travel only beyond, {there}")
