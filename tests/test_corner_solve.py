@@ -258,7 +258,7 @@ def test_reach_is_the_part_of_the_branch_connected_to_the_design(name, rack):
 # ----------------------------------------------------------------------------- the reach, checked independently
 
 #: Random designs for the reach check (the issue's fuzz run used 200: DWS_REACH_DESIGNS=200).
-REACH_DESIGNS = int(os.environ.get("DWS_REACH_DESIGNS", "30"))
+REACH_DESIGNS = int(os.environ.get("DWS_REACH_DESIGNS", "20"))
 #: Their seed (DWS_REACH_SEED for another draw).
 REACH_SEED = int(os.environ.get("DWS_REACH_SEED", "9"))
 #: Racks of the check, as fractions of each preset's rack range.

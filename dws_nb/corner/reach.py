@@ -223,7 +223,8 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
         if first == f.size:
             ends.append((E, _HALF_TURN))
             continue
-        xe = float(xb) if gb > 0.0 else _illinois(o, g, float(xi[first - 1]), float(xb), float(f[first - 1]), float(gb))[0]
+        a0, fa0 = float(xi[first - 1]), float(f[first - 1])
+        xe = float(xb) if gb > 0.0 else _illinois(o, g, a0, float(xb), fa0, float(gb))[0]
         ends.append((float(_theta(0.0, E, xe)), _UPPER))
     (e_hi, k_hi), (e_lo, k_lo) = ends
     return e_lo, e_hi, k_lo, k_hi

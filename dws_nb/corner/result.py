@@ -132,6 +132,10 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
 
+def _loop_name(which: int) -> str:
+    return "upper loop" if which == _UPPER else "tie-rod loop"
+
+
 def _loop_phrase(m: _Model, which: int) -> str:
     if which == _UPPER:
         return (f"the upper loop (the upright, {m.l_ul:.1f} mm between its ball joints, to the upper arm) "
@@ -192,8 +196,8 @@ def message_at(r: CornerPose, i: tuple) -> str:
         limit += (f", where the lower arm has turned half a turn ({math.pi:.4f} rad) from the design; the solver "
                   "searches no further")
     else:
-        loop = "upper loop" if fail == _UPPER else "tie-rod loop"
-        limit += f", where the {loop} reaches a toggle (its two assemblies merge; beyond it the loop cannot close)"
+        limit += (f", where the {_loop_name(fail)} reaches a toggle (its two assemblies merge; beyond it the loop "
+                  "cannot close)")
     if other is None:
         return f"Infeasible at {where}: out of reach; {limit}; {beyond_by}."
     return (f"Infeasible at {where}: not connected to the design position at this rack; "
@@ -204,12 +208,11 @@ def _obstacle(other: dict) -> str:
     """What separates the reach from where the design's assembly meets the target."""
     there = f"at a lower-arm angle of about {other['theta']:.4f} rad"
     if other["gap"] is None:
-        return (f"the travel turns back at lower-arm angle {other['end']:.4f} rad, and the design's assembly meets this "
-                f"travel only beyond that fold, {there} (moving the wheel from the design position cannot take "
+        return (f"the travel turns back at lower-arm angle {other['end']:.4f} rad, and the design's assembly meets "
+                f"this travel only beyond that fold, {there} (moving the wheel from the design position cannot take "
                 "the linkage there)")
     a, b, loop = other["gap"]
-    name = "upper loop" if loop == _UPPER else "tie-rod loop"
     between = f"between lower-arm angles {a:.4f} and {b:.4f} rad" if math.isfinite(b) else \
         f"just beyond lower-arm angle {a:.4f} rad"
-    return (f"the linkage does not assemble {between} (the {name} cannot close there), and the design's assembly "
-            f"meets this travel only beyond, {there}")
+    return (f"the linkage does not assemble {between} (the {_loop_name(loop)} cannot close there), and the "
+            f"design's assembly meets this travel only beyond, {there}")
