@@ -26,9 +26,10 @@ infeasible at once, and its message says where the reach ends (and, if the desig
 assembly meets that travel elsewhere at this rack, that it is not connected to the design
 position and what lies between).  A target inside is met on the reach: a safeguarded
 Newton iteration on ``theta`` (analytic derivative, bisection fallback inside the bracket
-of the reach's two samples around the target) from a cubic Hermite inverse of those
-samples solves it to :data:`TRAVEL_TOL_MM`, then one more Newton step polishes it
-(residuals ~1e-13 mm).  Every point is solved on its own, so a sweep does not depend on
+of the reach's two samples around the target; next to an end of the reach, in the square
+root of the distance to the toggle or fold) from a cubic Hermite inverse of those samples
+solves it to :data:`TRAVEL_TOL_MM`: a first step that meets it to :data:`UNPOLISHED_TOL_MM`
+is kept, else one more Newton step polishes the root (residuals 1e-13 to 5e-11 mm).  Every point is solved on its own, so a sweep does not depend on
 its order.
 
 Velocities are analytic: for a unit rate of ``theta`` the
