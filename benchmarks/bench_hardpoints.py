@@ -11,7 +11,8 @@
    (as after a hardpoint nudge) and cached: infeasible rows cost no more than feasible
    ones (target: ratio <= 1.5);
 2. a travel x rack grid solved vectorised, poses per second, solve only and solve plus
-   every output into the table (target >= 1e5 poses/s);
+   every output into the table (target >= 1e5 poses/s); and random (travel, rack) pairs,
+   every rack distinct, so that each pose pays for the reach at its rack;
 3. the same design solved point by point by a plain rigid-body ``scipy.optimize.least_squares``
    (the upright's rotation vector and translation; five link lengths and the travel target
    as residuals), warm-started from the previous point along the 161-point sweep, against
@@ -84,6 +85,13 @@ def main() -> None:
           f"({ok} of {n} assemble, max residual {np.nanmax(pose.residual_mm):.1e} mm)")
     print(f"{args.grid} x {args.grid} travel x rack grid, all outputs (sweep): {n / best_table:12,.0f} poses/s "
           f"(table of {table.n_rows} rows x {len(table)} columns)   (target >= 1e5/s)")
+
+    pairs = np.random.default_rng(1)
+    tp, rp = pairs.uniform(*rng["travel_mm"], 16384), pairs.uniform(*rng["rack_mm"], 16384)
+    t0 = time.perf_counter()
+    S.solve(d, tp, rp)
+    t_pairs = time.perf_counter() - t0
+    print(f"16384 random (travel, rack) pairs, every rack distinct (a reach each):  {tp.size / t_pairs:12,.0f} poses/s")
 
     solve_ls = least_squares_solver(d)
     order = np.argsort(np.abs(travel), kind="stable")  # outwards from the design, warm-started

@@ -141,12 +141,16 @@ def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, w
     side where ``g > 0`` within ``tol`` of it (or where ``g <= gtol``, or ``g |b - a| <=
     wtol``), and ``g`` there."""
     last = 0  # which side moved last: +1 a, -1 b
-    for _ in range(ROOT_STEPS):
+    width = width2 = abs(b - a)  # the bracket's width now and two steps before
+    for step in range(ROOT_STEPS):
         denom = ga - gb
         c = o.div(a * gb - b * ga, -denom, math.nan)
         lo, hi = o.minimum(a, b), o.maximum(a, b)
-        inside = o.and_(c > lo, c < hi)
-        c = o.where(inside, c, o.where(gb == 0.0, b, 0.5 * (a + b)))  # gb == 0: b is a root
+        # bisect where regula falsi has not halved the bracket in two steps (a far end
+        # whose value dwarfs the other's, as next to a toggle, makes it crawl)
+        slow = o.and_(step % 2 == 0, step > 0, abs(b - a) > 0.5 * width2)
+        inside = o.and_(c > lo, c < hi, o.not_(slow))
+        c = o.where(inside, c, o.where(o.and_(gb == 0.0, o.not_(slow)), b, 0.5 * (a + b)))  # gb == 0: b is a root
         # at least half the tolerance from either end, so that the bracket closes once one
         # end has converged (else regula falsi creeps up on it)
         h = 0.5 * tol
@@ -157,6 +161,8 @@ def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, w
         neg = o.not_(pos)
         b, gb, ga = o.where(neg, c, b), o.where(neg, gc, gb), o.where(o.and_(neg, last == -1), 0.5 * ga, ga)
         last = o.where(pos, 1, -1)
+        if step % 2 == 0:
+            width2, width = width, abs(b - a)
         done = o.or_(abs(b - a) <= tol, ga <= gtol, ga * abs(b - a) <= wtol)
         if (done.all() if o.is_array else done):
             break
