@@ -134,7 +134,7 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
     newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
     steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
     met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
-    polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM), newton, x)
+    polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM, newton == newton), newton, x)
     nxt = o.where(o.and_(newton > a, newton < b), newton, 0.5 * (a + b))
     return met, polish, nxt, a, b
 
@@ -191,9 +191,9 @@ def _solve_scalar(m: _Model, travel: float, rack: float) -> CornerPose:
 
 
 def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
-    """The travel roots of :func:`_solve_array`, on 1-D arrays: the reach once per distinct rack, then the
-    iteration on the elements inside it, only on those not yet met, for at most ``steps``
-    evaluations: the info, and what :func:`_iterate` leaves."""
+    """The travel roots of :func:`_solve_array`, on 1-D arrays: the reach once per distinct
+    rack, then the iteration on the elements inside it, only on those not yet met, for at
+    most ``steps`` evaluations: the info, and what :func:`_iterate` leaves."""
     o = V.ARRAY
     n = travel.size
     if n == 0:
