@@ -29,8 +29,8 @@ Newton iteration on ``theta`` (analytic derivative, bisection fallback inside th
 of the reach's two samples around the target; next to an end of the reach, in the square
 root of the distance to the toggle or fold) from a cubic Hermite inverse of those samples
 solves it to :data:`TRAVEL_TOL_MM`: a first step that meets it to :data:`UNPOLISHED_TOL_MM`
-is kept, else one more Newton step polishes the root (residuals 1e-13 to 5e-11 mm).  Every point is solved on its own, so a sweep does not depend on
-its order.
+is kept, else one more Newton step polishes the root (residuals 1e-13 to 5e-11 mm).
+Every point is solved on its own, so a sweep does not depend on its order.
 
 Velocities are analytic: for a unit rate of ``theta`` the
 lower joint moves as the arm's rotation gives, the upper arm's rate follows from the
