@@ -6,10 +6,10 @@
    median over repeated calls (target <= 1 ms); the set-up of a new design
    (``model(design)``: its circles, the upper loop's interval and the reach at rack 0;
    target <= 1 ms), and a new design's first sweep;
-1b. a 61-point steer sweep (rack -30..30 mm) at a travel where some racks are out of reach,
-   against one where all are in reach, both on a design whose reaches are not yet cached
-   (as after a hardpoint nudge) and cached: infeasible rows cost no more than feasible
-   ones (target: ratio <= 1.5);
+1b. a 61-point steer sweep (rack -30..30 mm) at a travel where a few racks are out of
+   reach, against 61 feasible rows of the same sweep, both on a design whose reaches are
+   not yet cached (as after a hardpoint nudge) and cached: infeasible rows cost no more
+   than feasible ones (target: ratio <= 1.5);
 2. a travel x rack grid solved vectorised, poses per second, solve only and solve plus
    every output into the table (target >= 1e5 poses/s); and random (travel, rack) pairs,
    every rack distinct, so that each pose pays for the reach at its rack;
@@ -115,31 +115,35 @@ def main() -> None:
 
 
 def steer(d, repeat: int) -> None:
-    """61-point steer sweeps with and without out-of-reach racks, cold (reaches not cached) and warm."""
+    """A 61-point steer sweep with a few racks out of reach against the same number of
+    feasible rows (its feasible racks, repeated), cold (reaches not cached) and warm."""
     racks = np.linspace(-30.0, 30.0, 61)
     counts = {}
     for t in np.arange(0.0, 301.0, 1.0):
         for travel in (t, -t):
             counts[travel] = int(np.count_nonzero(~S.solve(d, travel, racks).ok))
     some = [t for t, n in counts.items() if 0 < n < racks.size]
-    if not some or counts[0.0]:
+    if not some:
         print("steer sweep: no travel within +-300 mm has both feasible and infeasible racks; skipped")
         return
     hard = min(some, key=lambda t: (abs(counts[t] - 3), abs(t)))
+    feasible = np.resize(racks[S.solve(d, hard, racks).ok], racks.size)
     cache = getattr(CM.model(d), "reaches", {})  # (a solver without a cache of reaches: cold is warm)
 
-    def cold(travel):
+    def cold(r):
         def run():
             cache.clear()
-            S.solve(d, travel, racks)
+            S.solve(d, hard, r)
         return median_s(run, max(repeat // 4, 10), warmup=3)
 
-    warm = lambda travel: median_s(lambda: S.solve(d, travel, racks), repeat)  # noqa: E731
-    t_bad_cold, t_ok_cold, t_bad, t_ok = cold(hard), cold(0.0), warm(hard), warm(0.0)
-    print(f"61-point steer sweep at travel {hard:g} mm ({counts[hard]} racks out of reach) vs at travel 0 (all in "
-          f"reach):\n  reaches not cached: {t_bad_cold * 1e3:6.2f} vs {t_ok_cold * 1e3:6.2f} ms, ratio "
-          f"{t_bad_cold / t_ok_cold:4.2f}   (target <= 1.5)\n  reaches cached:     {t_bad * 1e3:6.2f} vs "
+    warm = lambda r: median_s(lambda: S.solve(d, hard, r), repeat)  # noqa: E731
+    t_bad_cold, t_ok_cold, t_bad, t_ok = cold(racks), cold(feasible), warm(racks), warm(feasible)
+    print(f"61-point steer sweep (rack -30..30 mm) at travel {hard:g} mm, {counts[hard]} racks out of reach, vs "
+          f"61 feasible rows of it:\n  reaches not cached: {t_bad_cold * 1e3:6.2f} vs {t_ok_cold * 1e3:6.2f} ms, "
+          f"ratio {t_bad_cold / t_ok_cold:4.2f}   (target <= 1.5)\n  reaches cached:     {t_bad * 1e3:6.2f} vs "
           f"{t_ok * 1e3:6.2f} ms, ratio {t_bad / t_ok:4.2f}   (target <= 1.5)")
+    t_zero = median_s(lambda: S.solve(d, 0.0, racks), repeat)
+    print(f"  (the same racks at travel 0, reaches cached: {t_zero * 1e3:6.2f} ms)")
 
 
 if __name__ == "__main__":
