@@ -39,8 +39,9 @@ TOGGLE_TOL_MM = 1e-6
 #: The wheel centre's vertical velocity (mm per rad of the lower arm) below which the
 #: travel is at an extremum and cannot drive the linkage.
 MIN_TRAVEL_RATE_MM_PER_RAD = 1e-9
-#: The travel root's iteration (Newton, regula falsi inside the bracket) stops after this
-#: many steps (never reached in practice: a few suffice from the reach's samples).
+#: The travel root's iteration (Newton, bisection where a step leaves the bracket) stops
+#: after this many steps (never reached in practice: a few suffice from the reach's
+#: samples, and bisection halves a cell to round-off in ~50).
 MAX_STEPS = 100
 #: A design must move at least this far (rad of the lower arm) about the design position at
 #: rack 0 before a loop toggles or the travel turns back.
