@@ -1,3 +1,4 @@
+import os
 import re
 
 import numpy as np
@@ -252,3 +253,152 @@ def test_reach_is_the_part_of_the_branch_connected_to_the_design(name, rack):
         assert r.status.tolist() == ["ok", "infeasible"]
         assert "limited to 51.359 mm" in r.message[1]
         assert r.lca_angle_rad[0] < 0.4
+
+
+# ----------------------------------------------------------------------------- the reach, checked independently
+
+#: Random designs for the reach check (the issue's fuzz run used 200: DWS_REACH_DESIGNS=200).
+REACH_DESIGNS = int(os.environ.get("DWS_REACH_DESIGNS", "20"))
+#: Their seed (DWS_REACH_SEED for another draw).
+REACH_SEED = int(os.environ.get("DWS_REACH_SEED", "9"))
+#: Racks of the check, as fractions of each preset's rack range.
+REACH_RACKS = (-1.5, -0.5, 0.0, 0.75, 1.5)
+#: The independent scan's step in the lower arm's angle (rad).
+SCAN_STEP = 1e-4
+
+
+def _random_designs(n, seed=REACH_SEED):
+    """The presets' hardpoints each moved by up to 30 mm (seeded); designs that fail to load are skipped."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        name = D.PRESETS[i % len(D.PRESETS)]
+        data = D.design_to_dict(dws_nb.load_preset(name))
+        data["hardpoints"] = {k: (np.asarray(v) + rng.uniform(-30.0, 30.0, 3)).tolist()
+                              for k, v in data["hardpoints"].items()}
+        try:
+            out.append((name, D.design_from_dict(data, source=f"random {i}")))
+        except ValueError:
+            continue
+    return out
+
+
+def _scan_reach(d, rack):
+    """Independently of the solver's reach: scan the lower arm's angle from the design outwards
+    each way with solve_lca_angle; the connected run ends at the first sample that does not
+    assemble or where the travel stops rising; a loop's end is then bisected on whether the pose
+    assembles.  Returns ((theta_lo, travel_lo), (theta_hi, travel_hi)) or None (empty)."""
+    ends = []
+    for sign in (1.0, -1.0):
+        theta = np.arange(0.0, sign * np.pi, sign * SCAN_STEP)
+        p = S.solve_lca_angle(d, theta, rack)
+        ok, t = p.ok, p.travel_mm
+        if not ok[0]:
+            return None
+        stop = np.flatnonzero(~ok)
+        n = stop[0] if stop.size else theta.size
+        back = np.flatnonzero(np.diff(t[:n]) * sign <= 0.0)
+        if back.size:  # the travel turns back about this sample
+            a, b = theta[max(back[0] - 1, 0)], theta[min(back[0] + 1, n - 1)]
+        elif not stop.size:
+            a = b = theta[-1]
+        else:  # a loop stops closing: bisect on whether the pose assembles
+            a, bad = theta[n - 1], theta[n]
+            for _ in range(45):
+                mid = 0.5 * (a + bad)
+                a, bad = (mid, bad) if S.solve_lca_angle(d, mid, rack).ok else (a, mid)
+            a, b = theta[max(n - 2, 0)], a
+        # the travel may still turn back in the last cells: its extremum there, by golden section
+        height = lambda x: np.nan_to_num(sign * S.solve_lca_angle(d, x, rack).travel_mm, nan=-np.inf)  # noqa: E731
+        lo, hi = a, b
+        for _ in range(60):
+            x1, x2 = hi - 0.618034 * (hi - lo), lo + 0.618034 * (hi - lo)
+            lo, hi = (lo, x2) if height(x1) >= height(x2) else (x1, hi)
+        top = max((b, lo, hi), key=height)
+        ends.append((top, S.solve_lca_angle(d, top, rack).travel_mm))
+    (th_hi, t_hi), (th_lo, t_lo) = ends
+    return (th_lo, t_lo), (th_hi, t_hi)
+
+
+def test_every_travel_of_the_reach_is_solved_and_none_beyond():
+    """REACH_DESIGNS random designs x 5 racks: every travel inside the independently scanned
+    reach (also within 1e-3 mm of its ends) is solved on it (residual <= 1e-6 mm), every travel
+    beyond it (by 1e-3 mm or more) is infeasible with a message that does not claim a loop
+    misses where it closes."""
+    designs = _random_designs(REACH_DESIGNS)
+    assert len(designs) >= REACH_DESIGNS // 2
+    checked = outside = 0
+    failures = []
+    for name, d in designs:
+        rack_max = D.PRESET_RANGES[name]["rack_mm"][1]
+        for frac in REACH_RACKS:
+            rack = frac * rack_max
+            case = f"{d.name} (random), rack {rack} mm"
+            ref = _scan_reach(d, rack)
+            if ref is None:
+                r = S.solve(d, np.array([0.0, 10.0, -10.0]), rack)
+                if r.ok.any():
+                    failures.append(f"{case}: nothing assembles at the design angle, yet {r.status}")
+                outside += 3
+                continue
+            (th_lo, t_lo), (th_hi, t_hi) = ref
+            span = t_hi - t_lo
+            if span < 1e-6:  # the design angle is an extremum of the travel at this rack (to round-off)
+                continue
+            inner = np.concatenate([t_lo + span * np.array([0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99]),
+                                    [t_lo + 1e-3, t_hi - 1e-3]])
+            inner = inner[(inner > t_lo) & (inner < t_hi)]
+            p = S.solve(d, inner, rack)
+            near_end = (inner - t_lo < 0.01 * span) | (t_hi - inner < 0.01 * span)
+            inside = (p.lca_angle_rad >= th_lo - 1e-9) & (p.lca_angle_rad <= th_hi + 1e-9)
+            bad = ~p.ok | ((p.status != "ok") & ~near_end) | ~(p.residual_mm <= 1e-6) | ~inside
+            failures += [f"{case}: travel {t} in [{t_lo}, {t_hi}]: {msg}" for t, msg in
+                         zip(inner[bad], np.array(p.message, dtype=object)[bad])]
+            beyond = np.array([t_hi + 1e-3, t_hi + 5.0, t_lo - 1e-3, t_lo - 5.0])
+            q = S.solve(d, beyond, rack)
+            failures += [f"{case}: travel {t} beyond [{t_lo}, {t_hi}] assembles" for t in beyond[q.ok]]
+            failures += [f"{case}: {msg}" for msg in q.message if "misses by" in msg and "design angle" not in msg]
+            checked += inner.size
+            outside += beyond.size
+    print(f"reach check: {len(designs)} designs, {len(REACH_RACKS)} racks, {checked} travels inside, "
+          f"{outside} beyond, {len(failures)} failures")
+    assert not failures, "\n".join(failures[:20])
+
+
+def _angles(msg, before):
+    return [float(x) for x in re.search(before + r" (-?[0-9.]+)(?: and (-?[0-9.]+))? rad", msg).groups() if x]
+
+
+def test_a_travel_beyond_a_gap_is_not_connected_and_the_message_says_where():
+    """The paper's corner at rack -20: the tie-rod loop opens at 51.36 mm of travel and closes
+    again further on, where the design's assembly meets 53 mm: not connected, and the message's
+    angles are true (checked with the closed-form pose at given angles)."""
+    d = dws_nb.load_preset("paper_baseline")
+    r = S.solve(d, 53.0, -20.0)
+    assert r.status == "infeasible" and "misses by" not in r.message
+    assert r.message.startswith("Infeasible at travel 53 mm, rack -20 mm: not connected to the design position")
+    a, b = _angles(r.message, "does not assemble between lower-arm angles")
+    (theta,) = _angles(r.message, "at a lower-arm angle of about")
+    at = lambda x: S.solve_lca_angle(d, x, -20.0)  # noqa: E731
+    assert at(a - 1e-4).status == "ok" and at(b + 1e-4).status == "ok"
+    assert not at(np.linspace(a + 1e-4, b - 1e-4, 200)).ok.any()
+    assert b < theta and at(theta).travel_mm == pytest.approx(53.0, abs=0.5)
+    assert "limited to 51.359 mm" in r.message and "the tie-rod loop reaches a toggle" in r.message
+
+
+def test_a_travel_beyond_a_fold_is_not_connected_and_the_message_says_where():
+    """A random design (the paper's corner moved) whose travel at rack 0 turns back at 59.5 mm and
+    meets 60 mm again beyond that fold, the linkage assembling all the way."""
+    d = _random_designs(13)[12][1]
+    r = S.solve(d, 60.0, 0.0)
+    assert r.status == "infeasible"
+    (fold,) = _angles(r.message, "the travel turns back at lower-arm angle")
+    (theta,) = _angles(r.message, "at a lower-arm angle of about")
+    limit = _number(r.message, "limited to")
+    at = lambda x: S.solve_lca_angle(d, x, 0.0)  # noqa: E731
+    path = at(np.linspace(fold, theta, 400))
+    assert path.ok.all()  # assembles all the way from the fold to where it meets 60 mm
+    assert path.travel_mm.max() == pytest.approx(60.0, abs=0.5) and path.travel_mm.min() < limit - 0.1
+    assert at(fold).travel_mm == pytest.approx(limit, abs=1e-3)
+    assert at(fold - 1e-3).travel_mm < limit and at(fold + 1e-3).travel_mm < limit  # a maximum
+    assert S.solve(d, limit - 1e-3, 0.0).status == "ok"

@@ -12,8 +12,9 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from .._status import STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .design import Design, POINT_NAMES, DAMPER_POINT_NAMES
-from .kinematics import _EXTREMUM, _TIE, _UPPER, _kinematics
-from .model import TOGGLE_TOL_MM, _Model, model
+from .kinematics import _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics
+from .model import MAX_STEPS, TOGGLE_TOL_MM, _Model, model
+from .reach import beyond
 
 Array = NDArray[np.float64]
 
@@ -131,6 +132,10 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
 
+def _loop_name(which: int) -> str:
+    return "upper loop" if which == _UPPER else "tie-rod loop"
+
+
 def _loop_phrase(m: _Model, which: int) -> str:
     if which == _UPPER:
         return (f"the upper loop (the upright, {m.l_ul:.1f} mm between its ball joints, to the upper arm) "
@@ -161,17 +166,53 @@ def message_at(r: CornerPose, i: tuple) -> str:
             why = "the wheel centre's travel is at an extremum (it does not move vertically)"
         return f"Singular at {where}: {why}; rates per mm of travel are undefined."
     fail, reach, gap = int(info["fail"]), float(info["reach"]), float(info["gap"])
-    if math.isfinite(reach):
-        beyond = f"the target is {abs(travel - reach):.3g} mm beyond"
+    if "angle_in" in r._info:  # the pose at that angle: which loop does not close there, by how much
+        return f"Infeasible at {where}: {_loop_phrase(m, fail)}; it misses by {gap:.3g} mm."
+    if fail == _NONE:  # never seen: the root is bracketed inside the reach
+        return f"Infeasible at {where}: the travel root did not converge in {MAX_STEPS} steps."
+    other = beyond(m, rack, travel)
+    if not math.isfinite(reach):  # nothing at this rack is connected to the design position
         if fail == _EXTREMUM:
-            k = _kinematics(V.SCALAR, m, float(info["limit_theta"]), rack)
-            loop, margin = ("upper loop", k["margin_u"]) if k["margin_u"] < k["margin_t"] else \
-                ("tie-rod loop", k["margin_t"])
-            limit = (f"Infeasible at {where}: out of reach; at this rack the wheel centre's travel is limited to "
-                     f"{reach:.3f} mm")
-            if margin <= TOGGLE_TOL_MM:  # the bracket closed on the toggle itself
-                return f"{limit}, where the {loop} reaches a toggle (its two assemblies merge); {beyond}."
-            return (f"{limit}, where it turns back (the nearer toggle there: the {loop}, {margin:.3g} mm from it); "
-                    f"{beyond}.")
-        return f"Infeasible at {where}: out of reach; beyond travel {reach:.3f} mm {_loop_phrase(m, fail)}; {beyond}."
-    return f"Infeasible at {where}: {_loop_phrase(m, fail)}; it misses by {gap:.3g} mm."
+            why = ("the travel does not rise with the lower arm at its design angle (it is at an extremum there), "
+                   "so travel cannot drive the linkage from the design position")
+        else:
+            why = (f"{_loop_phrase(m, fail)} with the lower arm at its design angle (it misses by {gap:.3g} mm), so "
+                   "no pose at this rack is connected to the design position")
+        if other is not None:
+            why += (f"; the design's assembly meets this travel at a lower-arm angle of about {other['theta']:.4f} "
+                    "rad, not connected to the design position")
+        return f"Infeasible at {where}: {why}."
+    limit = f"at this rack the wheel centre's travel is limited to {reach:.3f} mm"
+    beyond_by = f"the target is {abs(travel - reach):.3g} mm beyond"
+    if fail == _EXTREMUM:
+        k = _kinematics(V.SCALAR, m, float(info["limit_theta"]), rack)
+        loop, margin = ("upper loop", k["margin_u"]) if k["margin_u"] < k["margin_t"] else \
+            ("tie-rod loop", k["margin_t"])
+        if margin <= TOGGLE_TOL_MM:  # the fold is at the toggle itself
+            limit += f", where the {loop} reaches a toggle (its two assemblies merge)"
+        else:
+            limit += f", where it turns back (the nearer toggle there: the {loop}, {margin:.3g} mm from it)"
+    elif fail == _HALF_TURN:
+        limit += (f", where the lower arm has turned half a turn ({math.pi:.4f} rad) from the design; the solver "
+                  "searches no further")
+    else:
+        limit += (f", where the {_loop_name(fail)} reaches a toggle (its two assemblies merge; beyond it the loop "
+                  "cannot close)")
+    if other is None:
+        return f"Infeasible at {where}: out of reach; {limit}; {beyond_by}."
+    return (f"Infeasible at {where}: not connected to the design position at this rack; "
+            f"{_obstacle(other)}; from the design position {limit}; {beyond_by}.")
+
+
+def _obstacle(other: dict) -> str:
+    """What separates the reach from where the design's assembly meets the target."""
+    there = f"at a lower-arm angle of about {other['theta']:.4f} rad"
+    if other["gap"] is None:
+        return (f"the travel turns back at lower-arm angle {other['end']:.4f} rad, and the design's assembly meets "
+                f"this travel only beyond that fold, {there} (moving the wheel from the design position cannot take "
+                "the linkage there)")
+    a, b, loop = other["gap"]
+    between = f"between lower-arm angles {a:.4f} and {b:.4f} rad" if math.isfinite(b) else \
+        f"just beyond lower-arm angle {a:.4f} rad"
+    return (f"the linkage does not assemble {between} (the {_loop_name(loop)} cannot close there), and the "
+            f"design's assembly meets this travel only beyond, {there}")

@@ -18,15 +18,21 @@ For a given lower-arm angle the pose is closed form:
 
 The two roots of each intersection are ``centre +/- half-angle``; the design fixes which
 sign is its assembly, and keeping the sign is exact branch tracking (the roots only meet
-at a toggle).  To hit a travel target (the wheel centre's z displacement, + = bump) a
-safeguarded Newton iteration on ``theta`` (analytic derivative, bisection fallback inside
-a bracket, which also finds where the linkage stops closing) solves it to
-:data:`TRAVEL_TOL_MM`, then one more Newton step polishes it (residuals ~1e-13 mm).  It
-starts from a cubic Hermite inverse of a rack-0 table of the design's branch and accepts a
-root only on the part of the branch connected to the design angle (the linkage closes and
-the travel rises at :data:`FOLD_CHECK_FRACTIONS` of the way to it); where the travel turns
-back or a loop opens first, the point is out of reach and the message says where the reach
-ends.  Every point is solved on its own, so a sweep does not depend on its order.  Velocities are analytic: for a unit rate of ``theta`` the
+at a toggle).  At each rack, :mod:`dws_nb.corner.reach` finds the reach exactly: the
+lower-arm interval about the design angle on which both loops close and the travel (the
+wheel centre's z displacement, + = bump) rises, with the travels at its ends (once per
+design and rack, cached; many racks at once, vectorised).  A target outside them is
+infeasible at once, and its message says where the reach ends (and, if the design's
+assembly meets that travel elsewhere at this rack, that it is not connected to the design
+position and what lies between).  A target inside is met on the reach: a safeguarded
+Newton iteration on ``theta`` (analytic derivative, bisection fallback inside the bracket
+of the reach's two samples around the target; next to an end of the reach, in the square
+root of the distance to the toggle or fold) from a cubic Hermite inverse of those samples
+solves it to :data:`TRAVEL_TOL_MM`: a first step that meets it to :data:`UNPOLISHED_TOL_MM`
+is kept, else one more Newton step polishes the root (residuals 1e-13 to 5e-11 mm).
+Every point is solved on its own, so a sweep does not depend on its order.
+
+Velocities are analytic: for a unit rate of ``theta`` the
 lower joint moves as the arm's rotation gives, the upper arm's rate follows from the
 rigid L-U distance, the upright's angular velocity from the rigidity of L-U and the tie
 rod's length.  Dividing by the wheel centre's vertical velocity gives every derivative
@@ -49,9 +55,10 @@ from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR
 from .design import Design
 from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _NONE, _TIE, _UPPER, _kinematics
 from .model import (
-    BRACKET_TOL_RAD, CHUNK, FOLD_CHECK_FRACTIONS, MAX_FOLD_CHECKS, MAX_STEPS, MIN_TRAVEL_RATE_MM_PER_RAD,
-    TOGGLE_TOL_MM, TRAVEL_TOL_MM, _guess, _Model, model,
+    CHUNK, MAX_STEPS, MIN_TRAVEL_RATE_MM_PER_RAD, STEEP_TRAVEL_TOL_MM, TOGGLE_TOL_MM, TRAVEL_TOL_MM, UNPOLISHED_TOL_MM,
+    _Model, model,
 )
+from .reach import reach, reach_at
 from .result import CornerPose
 
 __all__ = ["solve", "solve_lca_angle"]
@@ -63,159 +70,223 @@ Array = NDArray[np.float64]
 # The travel root
 # --------------------------------------------------------------------------------------
 
+_EPS = np.finfo(float).eps
 
-def _search_scalar(m: _Model, travel: float, rack: float, x: float, a: float, b: float) -> dict:
-    """Safeguarded Newton on theta for one (travel, rack), from ``x`` inside the bracket
-    ``(a, b)``: the state the result and its message need."""
+
+def _out_of_reach(o, travel, R):
+    """Where the travel target lies outside the reach ``R`` (its row, or rows per element):
+    the failure kind, the travel and the angle where the reach ends on the target's side."""
+    above = travel > R["travel_hi"]
+    empty = o.or_(R["empty"], o.not_(R["travel_lo"] == R["travel_lo"]))
+    out = o.or_(empty, o.and_(above, travel - R["travel_hi"] > TRAVEL_TOL_MM),
+                o.and_(o.not_(above), R["travel_lo"] - travel > TRAVEL_TOL_MM))
+    fail = o.where(empty, R["empty_kind"], o.where(above, R["kind_hi"], R["kind_lo"]))
+    reach = o.where(empty, math.nan, o.where(above, R["travel_hi"], R["travel_lo"]))
+    limit = o.where(empty, math.nan, o.where(above, R["theta_hi"], R["theta_lo"]))
+    return out, fail, reach, limit
+
+
+def _guess(o, travel, T0, T1, th0, th1, s0, s1):
+    """The starting angle in the sample cell ``[th0, th1]`` (travels ``T0 <= travel <= T1``,
+    d theta / d travel ``s0``, ``s1``): cubic Hermite inverse interpolation; where a slope is
+    undefined (an end of the reach at a fold of the travel), the inverse of a parabola with
+    its vertex there."""
+    h = T1 - T0
+    t = o.minimum(o.maximum(o.div(travel - T0, h, 0.0), 0.0), 1.0)
+    t2 = t * t
+    t3 = t2 * t
+    herm = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + t) * h * s0 + (-2 * t3 + 3 * t2) * th1 + (t3 - t2) * h * s1
+    herm = o.minimum(o.maximum(herm, th0), th1)
+    # at a fold the travel is quadratic in the angle: invert that
+    fold_hi = th1 - (th1 - th0) * o.sqrt(1.0 - t)
+    fold_lo = th0 + (th1 - th0) * o.sqrt(t)
+    return o.where(s1 == s1, o.where(s0 == s0, herm, fold_lo), fold_hi)
+
+
+def _step(o, x, k: dict, target_z, a, b, toggle, fold):
+    """One step of the safeguarded Newton iteration at ``x`` (the pose ``k`` there) towards
+    the wheel centre's height ``target_z`` inside the bracket ``(a, b)``: (met, polished
+    angle, next angle, a, b).  Inside the reach the linkage closes; a point that does not
+    (within round-off of an end) counts as beyond the nearer end (the reach contains 0).
+
+    In the cell next to an end of the reach at a toggle (``toggle``: its angle, else NaN)
+    the travel goes like the square root of the distance to it: the Newton step is taken in
+    ``u = sqrt|toggle - theta|``, where the travel is smooth (quadratic convergence); in
+    the cell next to an end at a fold (``fold``: the wheel centre's height there, else NaN),
+    on the square root of the travel's distance to the fold's."""
+    f = k["W"][2] - target_z
+    feas = k["feasible"]
+    f = o.where(feas, f, o.where(x < 0.0, -1.0, 1.0))
+    low = f < 0.0
+    a, b = o.where(low, x, a), o.where(low, b, x)
+    vz = k["vWz"]
+    rising = o.and_(feas, vz > MIN_TRAVEL_RATE_MM_PER_RAD)
+    newton = x - o.div(f, o.where(rising, vz, 0.0), math.nan)
+    sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
+    u = o.sqrt(abs(toggle - x))
+    u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
+    newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
+    # next to a fold (its travel ``fold``) the travel goes like the square of the distance to
+    # it: Newton on sqrt|fold - travel|, which is smooth there
+    d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
+    d_t = abs(fold - target_z)
+    step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
+    newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
+    steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
+    met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
+    polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM, newton == newton), newton, x)
+    nxt = o.where(o.and_(newton > a, newton < b), newton, 0.5 * (a + b))
+    return met, polish, nxt, a, b
+
+
+def _ends(o, R, th0, th1, w0z):
+    """For the sample cell ``[th0, th1]``: the angle of an end of the reach at a toggle that
+    it touches, and the wheel centre's height at an end at a fold that it touches (else NaN)."""
+    hi, lo = th1 == R["theta_hi"], th0 == R["theta_lo"]
+    toggle_hi, toggle_lo = o.or_(R["kind_hi"] == _UPPER, R["kind_hi"] == _TIE), o.or_(R["kind_lo"] == _UPPER,
+                                                                                      R["kind_lo"] == _TIE)
+    toggle = o.where(o.and_(hi, toggle_hi), R["theta_hi"], o.where(o.and_(lo, toggle_lo), R["theta_lo"], math.nan))
+    fold = o.where(o.and_(hi, R["kind_hi"] == _EXTREMUM), w0z + R["travel_hi"],
+                   o.where(o.and_(lo, R["kind_lo"] == _EXTREMUM), w0z + R["travel_lo"], math.nan))
+    return toggle, fold
+
+
+def _info_out(fail, reach, limit, gap) -> dict:
+    return {"theta": math.nan, "theta_met": math.nan, "converged": False, "fail": fail, "reach": reach,
+            "gap": gap, "limit_theta": limit}
+
+
+def _met(theta: float, theta_met: float) -> dict:
+    return {"theta": theta, "theta_met": theta_met, "converged": True, "fail": _NONE, "reach": math.nan,
+            "gap": math.nan, "limit_theta": math.nan}
+
+
+def _solve_scalar(m: _Model, travel: float, rack: float) -> CornerPose:
+    """One point: the travel root on the reach at this rack (or why there is none), by the
+    same steps as :func:`_solve_array` (so that a batch equals a loop)."""
     o = V.SCALAR
-    xf = ff = math.nan
-    fail, gap0 = _NONE, math.nan
-    for step in range(MAX_STEPS):
-        k = _kinematics(o, m, x, rack)
-        f = k["W"][2] - m.W0[2] - travel
-        mono = k["feasible"] and k["vWz"] > MIN_TRAVEL_RATE_MM_PER_RAD
-        if k["feasible"] and abs(f) <= TRAVEL_TOL_MM:
-            polish = x - f / k["vWz"] if mono else x
-            return {"theta": polish, "theta_met": x, "converged": True, "rising": mono, "fail": _NONE,
-                    "reach": math.nan, "gap": math.nan, "limit_theta": math.nan}
-        if step == 0:
-            gap0 = k["gap_u"] if k["gap_u"] > CLOSE_TOL_MM else k["gap_t"]
-        if mono:
-            xf, ff = x, f
-            if f < 0.0:
-                a = x
-            else:
-                b = x
-            newton = x - f / k["vWz"]
-        else:  # beyond the end of the design's run: shrink towards the last good angle
-            fail = (_UPPER if k["gap_u"] > CLOSE_TOL_MM else _TIE) if not k["feasible"] else _EXTREMUM
-            ref = xf if xf == xf else 0.0
-            if x > ref:
-                b = x
-            else:
-                a = x
-            newton = math.nan
-        x = newton if a < newton < b else 0.5 * (a + b)
-        if b - a <= BRACKET_TOL_RAD:
-            break
-    return {"theta": math.nan, "theta_met": math.nan, "converged": False, "rising": False, "fail": fail,
-            "reach": ff + travel, "gap": gap0, "limit_theta": xf}
+    R = reach_at(m, rack)
+    out, fail, reach, limit = _out_of_reach(o, travel, R)
+    if out:
+        info = _info_out(int(fail), float(reach), float(limit), float(R["gap0"]) if R["empty"] else math.nan)
+        return _finish_scalar(m, info, travel, rack)
+    KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
+    c = min(max(int(np.searchsorted(KT, travel, side="right")) - 1, 0), KT.size - 2)
+    a, b = float(KTh[c]), float(KTh[c + 1])
+    x = _guess(o, travel, float(KT[c]), float(KT[c + 1]), a, b, float(KS[c]), float(KS[c + 1]))
+    target, (toggle, fold) = m.W0[2] + travel, _ends(o, R, a, b, m.W0[2])
+    x0 = x
+    met, polish, x, a, b = _step(o, x0, _kinematics(o, m, x0, rack), target, a, b, toggle, fold)
+    if met:
+        return _finish_scalar(m, _met(polish, x0), travel, rack)
+    k = _kinematics(o, m, x, rack, full=True)
+    if k["feasible"] and abs(k["W"][2] - target) <= UNPOLISHED_TOL_MM:
+        return _finish_scalar(m, _met(x, x), travel, rack, k)
+    for _ in range(MAX_STEPS):
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, rack), target, a, b, toggle, fold)
+        if met:
+            return _finish_scalar(m, _met(polish, x), travel, rack)
+        x = nxt
+    return _finish_scalar(m, _info_out(_NONE, math.nan, math.nan, math.nan), travel, rack)
 
 
-def _root_scalar(m: _Model, travel: float, rack: float) -> dict:
-    """The travel root on the run of the design's branch connected to the design angle."""
-    a, b = m.table[3]
-    x = _guess(V.SCALAR, m, travel)
-    for _ in range(MAX_FOLD_CHECKS):
-        r = _search_scalar(m, travel, rack, x, a, b)
-        # the root found, or the limit of reach, must be connected to the design angle
-        end = r["theta_met"] if r["converged"] else r["limit_theta"]
-        if end != end:
-            return r
-        bound = _fold(V.SCALAR, m, end, rack, r["rising"] or not r["converged"])
-        if bound != bound:
-            return r
-        # it lies beyond a fold or a gap (the travel turns back or a loop opens between the
-        # design angle and it): search again short of it
-        a, b = (a, bound) if bound > 0.0 else (bound, b)
-        x = 0.5 * bound
-    return r
-
-
-def _fold(o, m: _Model, theta, rack, rising):
-    """The innermost of FOLD_CHECK_FRACTIONS * theta where the linkage does not close or the
-    travel does not rise with theta (NaN where there is none, and theta itself is rising).
-
-    At rack 0 inside the tabulated run of the design's branch there is nothing to check:
-    the table is that run (NaN at once)."""
-    bound = o.where(rising, math.nan, theta)  # a root where the travel falls is beyond a fold itself
-    th = m.table[0]
-    known = o.and_(rack == 0.0, theta >= th[0], theta <= th[-1], rising)
-    if not o.is_array and known:
-        return math.nan
-    if o.is_array and known.all():
-        return bound
-    for frac in FOLD_CHECK_FRACTIONS[::-1]:
-        t = theta * frac
-        k = _kinematics(o, m, t, rack)
-        bad = o.and_(o.not_(o.and_(k["feasible"], k["vWz"] > MIN_TRAVEL_RATE_MM_PER_RAD)), o.not_(known))
-        bound = o.where(bad, t, bound)
-    return bound
-
-
-def _search_array(m: _Model, travel: Array, rack: Array, x: Array, a: Array, b: Array) -> dict:
-    """The same iteration on 1-D arrays, iterating only on the unconverged elements."""
+def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
+    """The travel roots of :func:`_solve_array`, on 1-D arrays: the reach once per distinct
+    rack, then the iteration on the elements inside it, only on those not yet met, for at
+    most ``steps`` evaluations: the info, and what :func:`_iterate` leaves."""
     o = V.ARRAY
     n = travel.size
-    x, a, b = x.copy(), a.copy(), b.copy()
-    xf = np.full(n, np.nan)
-    ff = np.full(n, np.nan)
-    fail = np.zeros(n, np.int8)
-    gap0 = np.full(n, np.nan)
-    done = np.zeros(n, bool)
-    rising = np.zeros(n, bool)
-    polish = np.full(n, np.nan)
-    idx = np.arange(n)
-    for step in range(MAX_STEPS):
-        xa, ra, ta = x[idx], rack[idx], travel[idx]
-        k = _kinematics(o, m, xa, ra)
-        f = k["W"][2] - m.W0[2] - ta
-        feas = k["feasible"]
-        good = feas & (np.abs(f) <= TRAVEL_TOL_MM)
-        done[idx[good]] = True
-        if step == 0:
-            gap0 = np.where(k["gap_u"] > CLOSE_TOL_MM, k["gap_u"], k["gap_t"])
-        vWz = k["vWz"]
-        mono = feas & (vWz > MIN_TRAVEL_RATE_MM_PER_RAD)
-        rising[idx[good]] = mono[good]
-        xf[idx[mono]] = xa[mono]
-        ff[idx[mono]] = f[mono]
-        bad = ~mono
-        fail[idx[bad]] = np.where(feas[bad], _EXTREMUM, np.where(k["gap_u"][bad] > CLOSE_TOL_MM, _UPPER, _TIE))
-        ref = xf[idx]
-        ref = np.where(np.isfinite(ref), ref, 0.0)
-        aa = np.where((mono & (f < 0.0)) | (bad & (xa <= ref)), xa, a[idx])
-        bb = np.where((mono & (f >= 0.0)) | (bad & (xa > ref)), xa, b[idx])
-        newton = xa - f / np.where(mono, vWz, 1.0)
-        polish[idx[good]] = np.where(mono[good], newton[good], xa[good])
-        use = mono & (newton > aa) & (newton < bb)
-        a[idx] = aa
-        b[idx] = bb
-        x[idx] = np.where(good, xa, np.where(use, newton, 0.5 * (aa + bb)))
-        keep = ~good & (bb - aa > BRACKET_TOL_RAD)
-        idx = idx[keep]
-        if idx.size == 0:
-            break
-    return {"theta": np.where(done, polish, np.nan), "theta_met": np.where(done, x, np.nan), "converged": done,
-            "rising": rising, "fail": np.where(done, _NONE, fail),
-            "reach": np.where(done, np.nan, ff + travel), "gap": np.where(done, np.nan, gap0),
-            "limit_theta": np.where(done, np.nan, xf)}
+    if n == 0:
+        return _info_out(np.zeros(0, np.int8), *(np.zeros(0),) * 3) | {"theta": np.zeros(0), "theta_met": np.zeros(0),
+                                                                          "converged": np.zeros(0, bool)}, None
+    if rack[0] == rack.min() == rack.max():  # one rack (a travel sweep): no sort
+        uniq, inv = rack[:1], np.zeros(n, np.intp)
+    else:
+        uniq, inv = np.unique(rack, return_inverse=True)
+    Rr = reach(m, uniq)
+    R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
+                                       "empty", "empty_kind", "gap0")}
+    out, fail, reach_t, limit = _out_of_reach(o, travel, R)
+    info = {"theta": np.full(n, np.nan), "theta_met": np.full(n, np.nan), "converged": np.zeros(n, bool),
+            "fail": np.where(out, fail, _NONE).astype(np.int8), "reach": np.where(out, reach_t, np.nan),
+            "gap": np.where(out & R["empty"], R["gap0"], np.nan), "limit_theta": np.where(out, limit, np.nan)}
+    idx = np.flatnonzero(~out)
+    if not idx.size:
+        return info, None
+    KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
+    row, t, r = inv[idx], travel[idx], rack[idx]
+    if uniq.size == 1:
+        lo = np.searchsorted(KT[0], t, side="right") - 1
+    else:
+        lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
+        while True:  # per element, the sample cell of its target: KT[lo] <= t < KT[hi]
+            wide = hi - lo > 1
+            if not wide.any():
+                break
+            mid = (lo + hi) // 2
+            go = KT[row, mid] <= t
+            lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
+    c = np.clip(lo, 0, KT.shape[1] - 2)
+    a, b = KTh[row, c], KTh[row, c + 1]
+    x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
+    ends = _ends(o, {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo",
+                                                  "travel_hi")}, a, b, m.W0[2])
+    return info, _iterate(m, info, idx, t, r, x, a, b, ends, steps)
 
 
-def _root_array(m: _Model, travel: Array, rack: Array) -> dict:
-    """:func:`_root_scalar` on 1-D arrays."""
-    lo, hi = m.table[3]
-    a, b = np.full(travel.size, lo), np.full(travel.size, hi)
-    r = _search_array(m, travel, rack, _guess(V.ARRAY, m, travel), a, b)
-    todo = np.flatnonzero(r["converged"] | np.isfinite(r["limit_theta"]))
-    for _ in range(MAX_FOLD_CHECKS):
-        if not todo.size:
-            break
-        conv = r["converged"][todo]
-        end = np.where(conv, r["theta_met"][todo], r["limit_theta"][todo])
-        bound = _fold(V.ARRAY, m, end, rack[todo], r["rising"][todo] | ~conv)
-        again = np.isfinite(bound)
-        todo, bound = todo[again], bound[again]
-        if not todo.size:
-            break
-        a[todo] = np.where(bound > 0.0, a[todo], bound)
-        b[todo] = np.where(bound > 0.0, bound, b[todo])
-        sub = _search_array(m, travel[todo], rack[todo], 0.5 * bound, a[todo], b[todo])
-        for key, v in sub.items():
-            r[key][todo] = v
-        todo = todo[sub["converged"] | np.isfinite(sub["limit_theta"])]
-    return r
+def _iterate(m: _Model, info: dict, idx, t, r, x, a, b, ends, steps: int):
+    """The Newton iteration on the elements ``idx`` (their targets, racks, angles, brackets
+    and the ends their cells touch, see :func:`_ends`), at most ``steps`` evaluations; those
+    met go into ``info``.  The rest after the last step: ``(idx, t, r, next angle, a, b,
+    ends)``, or None."""
+    o = V.ARRAY
+    for _ in range(steps):
+        met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, r), m.W0[2] + t, a, b, *ends)
+        done = idx[met]
+        info["theta"][done], info["theta_met"][done], info["converged"][done] = polish[met], x[met], True
+        keep = ~met
+        if not keep.any():
+            return None
+        idx, t, r, x, a, b = idx[keep], t[keep], r[keep], nxt[keep], a[keep], b[keep]
+        ends = tuple(e[keep] for e in ends)
+    return idx, t, r, x, a, b, ends
 
+
+def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Array]:
+    """One block: the travel roots, then every output of the pose.  After one Newton step
+    from the starting guess the pose is evaluated in full at once; where that step met the
+    target to :data:`UNPOLISHED_TOL_MM` it is kept (no polishing evaluation: one basic pose
+    fewer per element), elsewhere the iteration goes on and those are evaluated again."""
+    info, rest = _root_array(m, travel, rack, steps=1)
+    if rest is not None:
+        idx, t, r, x, a, b, ends = rest
+        info["theta"][idx], info["theta_met"][idx] = x, x
+    k = _kinematics(V.ARRAY, m, info["theta"], rack, full=True)
+    if rest is not None:
+        f = k["W"][2][idx] - (m.W0[2] + t)
+        good = k["feasible"][idx] & (np.abs(f) <= UNPOLISHED_TOL_MM)
+        info["converged"][idx[good]] = True
+        bad = ~good
+        if bad.any():
+            sub = idx[bad]
+            info["theta"][sub] = info["theta_met"][sub] = np.nan
+            _iterate(m, info, sub, t[bad], r[bad], x[bad], a[bad], b[bad], tuple(e[bad] for e in ends), MAX_STEPS)
+            again = sub[info["converged"][sub]]
+            _scatter(k, _kinematics(V.ARRAY, m, info["theta"][again], rack[again], full=True), again)
+    return _finish_array(m, info, travel, rack, k)
+
+
+def _scatter(k: dict, sub: dict, idx) -> None:
+    """Put the poses ``sub`` (of the elements ``idx``) into ``k``, in place."""
+    def put(c, v):
+        if np.ndim(c) == 0 and np.ndim(v) == 0 and c == v:  # a constant (the rack's x, z)
+            return c
+        c = np.array(np.broadcast_to(c, k["feasible"].shape))
+        c[idx] = v
+        return c
+
+    for n, v in sub.items():
+        k[n] = tuple(put(c, w) for c, w in zip(k[n], v)) if isinstance(v, tuple) else put(k[n], v)
 
 
 def _model(design: Design) -> _Model:
@@ -258,12 +329,11 @@ def solve(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) 
     m = _model(design)
     t, r, shape = inputs(travel_mm, rack_mm)
     if shape == ():
-        info = _root_scalar(m, float(t), float(r))
-        return _finish_scalar(m, info, float(t), float(r))
+        return _solve_scalar(m, float(t), float(r))
     tf = np.ascontiguousarray(np.broadcast_to(t, shape), dtype=np.float64).reshape(-1)
     rf = np.ascontiguousarray(np.broadcast_to(r, shape), dtype=np.float64).reshape(-1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        parts = [_finish_array(m, _root_array(m, tf[s], rf[s]), tf[s], rf[s]) for s in _blocks(tf.size)]
+        parts = [_solve_array(m, tf[s], rf[s]) for s in _blocks(tf.size)]
     return _join(m, parts, tf, rf, shape)
 
 
@@ -316,10 +386,11 @@ def _status(o, k: dict, converged):
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
-def _finish_scalar(m: _Model, info: dict, travel: float, rack: float) -> CornerPose:
+def _finish_scalar(m: _Model, info: dict, travel: float, rack: float, k: dict | None = None) -> CornerPose:
     o = V.SCALAR
     if info["converged"]:
-        k = _kinematics(o, m, info["theta"], rack, full=True)
+        if k is None:
+            k = _kinematics(o, m, info["theta"], rack, full=True)
         if not k["feasible"]:  # the final Newton polish stepped past a toggle: keep the met angle
             info = dict(info, theta=info["theta_met"])
             k = _kinematics(o, m, info["theta"], rack, full=True)
@@ -350,9 +421,11 @@ def _undefined_rates(k: dict) -> dict:
     return k
 
 
-def _finish_array(m: _Model, info: dict, travel: Array, rack: Array) -> tuple[dict, dict, Array]:
+def _finish_array(m: _Model, info: dict, travel: Array, rack: Array, k: dict | None = None) -> tuple[dict, dict, Array]:
+    """Status and rates of the poses at ``info["theta"]`` (``k``: their full evaluation, if done)."""
     o = V.ARRAY
-    k = _kinematics(o, m, info["theta"], rack, full=True)
+    if k is None:
+        k = _kinematics(o, m, info["theta"], rack, full=True)
     back = info["converged"] & ~k["feasible"]
     if back.any():  # the final Newton polish stepped past a toggle: keep the met angle there
         info = dict(info, theta=np.where(back, info["theta_met"], info["theta"]))
@@ -371,15 +444,20 @@ def _finish_array(m: _Model, info: dict, travel: Array, rack: Array) -> tuple[di
 
 
 def _join(m: _Model, parts: list, travel: Array, rack: Array, shape: tuple) -> CornerPose:
+    if len(parts) == 1 and len(shape) == 1:  # one block, already in shape (constants stay scalars)
+        k = {n: v for n, v in parts[0][0].items() if n != "feasible"}
+        return CornerPose(design=m.design, travel_mm=travel, rack_mm=rack, status_code=parts[0][2], _k=k,
+                          _info=parts[0][1])
+
     def cat(values):
         if isinstance(values[0], tuple):
             return tuple(cat([v[j] for v in values]) for j in range(3))
         arrs = [np.broadcast_to(np.asarray(v), np.shape(p[2])) for v, p in zip(values, parts)]
-        return np.concatenate(arrs).reshape(shape)
+        return (arrs[0] if len(arrs) == 1 else np.concatenate(arrs)).reshape(shape)
 
     keys = [n for n, v in parts[0][0].items() if n not in ("feasible",)]
     k = {n: cat([p[0][n] for p in parts]) for n in keys}
     info = {n: cat([p[1][n] for p in parts]) for n in parts[0][1]}
-    code = np.concatenate([p[2] for p in parts]).reshape(shape)
+    code = (parts[0][2] if len(parts) == 1 else np.concatenate([p[2] for p in parts])).reshape(shape)
     return CornerPose(design=m.design, travel_mm=travel.reshape(shape), rack_mm=rack.reshape(shape),
                       status_code=code, _k=k, _info=info)
