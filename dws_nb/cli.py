@@ -283,11 +283,15 @@ def optimize_command(args) -> int:
         raise UsageError(f"--out {args.out!r}: the folder {str(out.parent)!r} does not exist")
     bounds = DEFAULT_BOUND_MM if args.bounds is None else args.bounds
 
+    tty = sys.stderr.isatty()  # one line rewritten in place on a terminal, a line per iteration in a log
+
     def progress(k: int, cost: float) -> None:
-        print(f"\roptimize: iteration {k:3d}  cost {cost:.6g}", end="", file=sys.stderr, flush=True)
+        start, end = ("\r", "") if tty else ("", "\n")
+        print(f"{start}optimize: iteration {k:3d}  cost {cost:.6g}", end=end, file=sys.stderr, flush=True)
 
     r = optimize(design, args.targets, args.free, bounds, progress=progress)
-    print(file=sys.stderr)
+    if tty:
+        print(file=sys.stderr)
     hp_design.save_design(r.design, out)
     sys.stdout.write(f"design: {design.name}\nstatus: {r.status}\nmessage: {r.message}\n\n{r.summary()}\n"
                      f"\nwritten: {out}\n")

@@ -30,7 +30,7 @@ def test_optimize_kills_bump_steer_and_writes_the_design(capsys, tmp_path, targe
     code, out, err = run(capsys, "optimize", "--preset", "fs_front", "--targets", str(targets),
                          "--free", "tie_inner:yz", "--bounds", "40", "--out", str(out_file))
     assert code == 0, out + err
-    assert "optimize: iteration   0" in err and "\r" in err and err.endswith("\n")
+    assert "optimize: iteration   0" in err and "\r" not in err and err.endswith("\n")  # a log, not a terminal: a line per iteration
     assert "status: converged" in out and "bump_steer_deg_per_mm" in out and "moved tie_inner:y:" in out
     new = dws_nb.load_design(out_file)
     api = dws_nb.optimize(dws_nb.load_preset("fs_front"), str(targets), {"tie_inner": "yz"}, 40.0)
