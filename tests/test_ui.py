@@ -433,13 +433,157 @@ def test_upload_errors_give_a_summary_and_the_whole_list(hp):
 
 def test_a_panel_and_a_mode_plug_in():
     e = Explorer()
-    k = e.add_mode("Axle", lambda width, height: type("Axle", (), {"widget": w.HTML("axle view")})())
-    assert e.tabs.titles[k] == "Axle" and e.modes[k] is None
+    assert e.tabs.titles == ("Paper model", "Hardpoints (mm)", "Axle")
+    k = e.add_mode("Mine", lambda width, height: type("Mine", (), {"widget": w.HTML("my view")})())
+    assert e.tabs.titles[k] == "Mine" and e.modes[k] is None
     e.tabs.selected_index = k
-    assert e.tabs.children[k].value == "axle view"
+    assert e.tabs.children[k].value == "my view"
     e.tabs.selected_index = 1
-    assert e.hardpoint.add_panel("Sensitivity", w.HTML("tornado")) == 1
-    assert e.hardpoint.panels.titles == ("Curves", "Sensitivity")
+    assert e.hardpoint.add_panel("Mine", w.HTML("mine")) == 3
+    assert e.hardpoint.panels.titles == ("Curves", "Sensitivity", "Optimise", "Mine")
+
+
+def test_the_axle_tab_is_built_when_opened_in_the_shared_layout():
+    from dws_nb.ui.axle_mode import AxleExplorer
+
+    e = Explorer()
+    assert e.axle is None
+    e.tabs.selected_index = 2
+    assert isinstance(e.axle, AxleExplorer) and e.tabs.children[2] is e.axle.widget
+    classes = {c for wid in _widgets(e.axle.widget) for c in getattr(wid, "_dom_classes", ())}
+    assert {"dws-app", "dws-row", "dws-controls", "dws-view", "dws-bottom", "dws-readout", "dws-status",
+            "dws-slider-roll_deg", "dws-play-roll_deg", "dws-play-rack_mm", "dws-curves"} <= classes
+
+
+def _widgets(root):
+    yield root
+    for c in getattr(root, "children", ()):
+        if isinstance(c, w.Widget):
+            yield from _widgets(c)
+
+
+# ---- hardpoint tab: the sensitivity and optimise panels -----------------------------------
+
+def _click_bar(chart, i):
+    """What bqplot's front end sends when bar ``i`` is clicked."""
+    chart.bars._handle_custom_msgs(chart.bars, {"event": "element_click", "data": {}, "index": i})
+
+
+def test_the_tornado_follows_the_pose_only_while_shown_and_a_click_selects_the_coordinate(hp):
+    t = hp.tornado
+    assert hp.panels.titles[1] == "Sensitivity" and t.output.value == "bump_steer_deg_per_mm"
+    shown = list(t.chart.bars.y)
+    hp.travel.value, hp.rack.value = 20.0, 6.0
+    assert hp._sensitivity.stale and list(t.chart.bars.y) == shown  # hidden: not recomputed
+    hp.panels.selected_index = 1
+    S = dws_nb.sensitivity(hp.design, 20.0, 6.0)
+    want = S.ranked("bump_steer_deg_per_mm", (), 10)
+    assert list(t.chart.bars.x) == [f"{p} {a}" for p, a, _ in want] and "travel 20 mm, rack 6 mm" in t.note.value
+    hp.travel.value = -10.0  # shown: recomputed with every change
+    assert list(t.chart.bars.y) == [v for *_, v in dws_nb.sensitivity(hp.design, -10.0, 6.0).ranked(
+        "bump_steer_deg_per_mm", (), 10)]
+    k = next(i for i, (p, _, _) in enumerate(t.rows) if p != hp.point.value)
+    point, axis, _ = t.rows[k]
+    _click_bar(t.chart, k)
+    assert hp.point.value == point and f"selected: {point} {axis}" in hp.nudge_title.value
+    box = hp.coords["xyz".index(axis)]
+    assert "dws-nudge-selected" in box._dom_classes
+    assert [b for b in hp.coords if "dws-nudge-selected" in b._dom_classes] == [box]
+    assert box.value == pytest.approx(getattr(hp.design, point)["xyz".index(axis)])
+    box.value += 1.0  # the student nudges it
+    assert getattr(hp.design, point)["xyz".index(axis)] == pytest.approx(box.value)
+    # a new design redraws the shown chart
+    hp.preset.value = "car_sla_front"
+    want = dws_nb.sensitivity(hp.design, -10.0, 6.0).ranked("bump_steer_deg_per_mm", (), 10)
+    assert list(t.chart.bars.x) == [f"{p} {a}" for p, a, _ in want]
+
+
+def test_a_damper_point_bar_opens_it_in_the_editor_and_a_design_without_dampers_still_works(hp):
+    hp.panels.selected_index = 1
+    hp.tornado.output.value = "motion_ratio"
+    k = next(i for i, (p, _, _) in enumerate(hp.tornado.rows) if p.startswith("damper_"))
+    point, axis, _ = hp.tornado.rows[k]
+    _click_bar(hp.tornado.chart, k)
+    assert hp.point.value == point and hp.coords[0].value == getattr(hp.design, point)[0]
+    hp.preset.value = "paper_baseline"  # no damper points: the editor falls back to the others
+    assert hp.point.value in D.POINT_NAMES and "OK" in hp.status.value
+    assert "motion_ratio" not in hp.tornado.output.options
+
+
+def test_optimise_apply_sets_the_design_with_a_note_and_discard_keeps_it(hp):
+    from dws_nb.ui.hardpoint_mode import OPTIMISED
+
+    o = hp.optimiser
+    assert hp.panels.titles[2] == "Optimise"
+    start = hp.design
+    o.set_free({"tie_inner": "z"})
+    o.run_button.click()
+    assert o.wait(60) and o.result is not None
+    o.discard_button.click()
+    assert hp.design is start
+    o.run_button.click()
+    assert o.wait(60)
+    new = o.result.design
+    o.apply_button.click()
+    assert hp.design is new and OPTIMISED in hp.status.value
+    assert hp.coords[2].value == pytest.approx(new.tie_inner[2]) or hp.point.value != "tie_inner"
+    bump = [float(v) for v in dws_nb.sweep(new, travel_mm=[-30.0, 0.0, 30.0])["bump_steer_deg_per_mm"]]
+    before = [float(v) for v in dws_nb.sweep(start, travel_mm=[-30.0, 0.0, 30.0])["bump_steer_deg_per_mm"]]
+    assert np.abs(bump).sum() < np.abs(before).sum()  # the applied design has less bump steer
+    # a design with other hardpoints: the panel offers those
+    hp.preset.value = "paper_baseline"
+    assert ("damper_chassis", "x") in o.free and not o.free[("damper_chassis", "x")].value
+    assert len(o.free_box.children) == len(hp.design.hardpoints)
+    assert o.rows[0].output.options == M.output_keys(hp.design)
+
+
+def _core_reason(design, point, xyz) -> str:
+    """The core's own refusal of ``point`` at ``xyz`` (the design file's validation)."""
+    data = D.design_to_dict(design)
+    data["hardpoints"][point] = [float(c) for c in xyz]
+    with pytest.raises(ValueError) as refused:
+        D.design_from_dict(data, source="edited design")
+    return str(refused.value)
+
+
+@pytest.mark.parametrize("y, why", [(1_000_000.0, "MAX_COORDINATE_MM"), (6_000.0, "mm from wheel_center")])
+def test_a_coordinate_far_away_is_refused_with_the_cores_reason(hp, y, why):
+    """1,000,000 mm is beyond any coordinate; 6,000 mm beyond 5 m from the wheel centre."""
+    hp.point.value = "tie_outer"
+    before = hp.design
+    reason = _core_reason(before, "tie_outer", [before.tie_outer[0], y, before.tie_outer[2]])
+    assert why in reason
+    hp.coords[1].value = y
+    assert hp.design is before
+    status = html.unescape(hp.status.value)
+    assert "ERROR" in status and "That move was not applied" in status
+    assert reason.split(", got")[0] in status  # the core's reason, word for word
+    assert hp.coords[1].value == pytest.approx(before.tie_outer[1])  # the box shows the kept design
+    hp.coords[1].value = before.tie_outer[1] + 2.0  # and the next move works
+    assert hp.design.tie_outer[1] == pytest.approx(before.tie_outer[1] + 2.0)
+
+
+# ---- paper tab: the sensitivity panel -------------------------------------------------------
+
+def test_the_paper_tornado_focuses_the_clicked_parameters_slider(app):
+    t = app.tornado
+    assert app.analysis.titles == ("Curves", "Sensitivity")
+    app.sliders["beta"].value = -0.2
+    assert app._sensitivity.stale
+    app.analysis.selected_index = 1
+    assert list(t.chart.bars.y) == [v for _, v in dws_nb.paper_sensitivity(app.params()).ranked("camber", 10)]
+    t.quantity.value = "beta_cr"
+    k = next(i for i, (n, _) in enumerate(t.rows) if paper.PARAMETER_BY_NAME[n].group not in ("motion", "upper arm"))
+    name = t.rows[k][0]
+    section = next(s for s in app.sections if s.title == paper.PARAMETER_BY_NAME[name].group)
+    assert not section.header.value
+    _click_bar(t.chart, k)
+    assert section.header.value and section.body.layout.display == "flex"
+    assert [n for n, r in app.rows.items() if "dws-focus" in r._dom_classes] == [name]
+    assert app.sliders[name] in app.rows[name].children
+
+
+import html  # noqa: E402
 
 
 import ipywidgets as w  # noqa: E402

@@ -34,7 +34,8 @@ def _value(app, key):
 def test_sliders_and_play_controls_are_tagged(app):
     for name, s in (("heave_mm", app.heave), ("roll_deg", app.roll), ("rack_mm", app.rack)):
         assert f"dws-slider-{name}" in s._dom_classes
-    assert "dws-play-roll_deg" in app.play_roll._dom_classes and "dws-play-rack_mm" in app.play_rack._dom_classes
+    for name, play in app.plays.items():
+        assert f"dws-play-{name}" in play.widget._dom_classes
     assert "dws-scene" in app.scene.renderer._dom_classes and "dws-mode-axle" in app.widget._dom_classes
 
 
@@ -62,17 +63,18 @@ def test_the_roll_centre_moves_with_the_roll(app):
 
 
 def test_play_drives_the_slider_and_the_pose(app):
-    app.play_roll.value = 0  # the first frame: the slider's minimum
+    play_roll, play_rack = app.plays["roll_deg"].play, app.plays["rack_mm"].play
+    play_roll.value = 0  # the first frame: the slider's minimum
     assert app.roll.value == pytest.approx(app.roll.min)
-    frames = app.play_roll.max
-    app.play_roll.value = frames // 2
+    frames = play_roll.max
+    play_roll.value = frames // 2
     assert app.roll.value == pytest.approx(0.0, abs=1e-12)
-    app.play_rack.value = app.play_rack.max
+    play_rack.value = play_rack.max
     assert app.rack.value == pytest.approx(app.rack.max)
     t = dws_nb.axle_sweep(app.axle, 0.0, 0.0, app.rack.max)
     assert _value(app, "steer_deg_left") == pytest.approx(t["steer_deg_left"][0], rel=1e-3)
-    app.play_rack.value = frames  # back to rack 0 for the next tests
-    app.rack.value = 0.0
+    app.rack.value = 0.0  # back to rack 0 for the next tests
+    assert play_rack.value == frames // 2  # a move puts the play head there
 
 
 def test_curves_show_ackermann_over_rack_and_roll_centre_and_camber_over_roll(app):
@@ -99,7 +101,7 @@ def test_a_rear_axle_has_no_rack_and_an_unreachable_roll_keeps_the_drawing():
     app.rack.value = -20.0  # and the next change works
     assert "OK" in app.status.value
     app.preset.value = "fs_rear_axle"
-    assert app.rack.disabled and app.play_rack.disabled and "not steered" in app.status.value
+    assert app.rack.disabled and app.plays["rack_mm"].play.disabled and "not steered" in app.status.value
     assert not bool(app.lines_rack.visible)  # no Ackermann on a rear axle
     assert "anti-squat" in app.readout.value
 
@@ -114,3 +116,23 @@ def test_no_object_sets_an_euler_rotation(app):
     for name in axle_mode.VIEWS:
         app.view_buttons.value = name
         assert np.linalg.norm(app.scene.camera.quaternion) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("roll", [0.0, 3.0, -2.5])
+def test_the_floor_is_the_rolled_ground_under_both_tyres(app, roll):
+    """Every ground line lies in the plane of both contact patches and the x axis (the rolled
+    ground of the core), and the linkage is above it."""
+    app.heave.value, app.rack.value, app.roll.value = 0.0, 0.0, roll
+    pose = solve_axle(app.axle, 0.0, roll, 0.0)
+    cl, cr = pose.left.contact_patch[0], pose.right.contact_patch[0]
+    n = np.cross([1.0, 0.0, 0.0], cr - cl)
+    n /= np.linalg.norm(n)
+    k = 2 * axle_mode.GROUND_LINES
+    segs = app.scene.to_mm(app.scene.links.positions[-(2 + k):-2]).reshape(-1, 3)  # before the two roll-centre lines
+    colours = np.asarray(app.scene.links.colors[-(2 + k):-2]).reshape(-1, 3)
+    assert colours == pytest.approx(np.tile(axle_mode.GROUND_RGB, (2 * k, 1)), abs=1e-6)
+    assert (segs - cl) @ n == pytest.approx(np.zeros(2 * k), abs=0.05)  # float32 scene, mm
+    assert np.ptp(segs[:, 0]) > 1000.0 and np.ptp((segs - cl) @ (cr - cl)) > 0  # a field, not a line
+    joints = app.scene.to_mm(app.scene._joint_pos.array[:-1])
+    assert ((joints - cl) @ n).min() > 0.0 if n[2] > 0 else ((joints - cl) @ n).max() < 0.0
+    app.roll.value = 0.0

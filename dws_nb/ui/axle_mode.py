@@ -28,21 +28,22 @@ from ..axle import metrics as XM
 from ..axle.model import AXLE_PRESETS, load_axle_preset
 from ..axle.solve import solve_axle
 from ..axle.sweep import axle_sweep
-from .controls import status_html
-from .scene import GREY, HARDPOINTS, LIGHT, ORANGE, look_at_quaternion, wheel_circle
+from .controls import Looks, PlayControl, slider, slider_row, status_html, status_widget
+from .layout import mode_layout, tagged
+from .scene import FLOOR, GREY, HARDPOINTS, ORANGE
+from .scene_geometry import look_at_quaternion, tyre_colors, tyre_segments
 
 #: Slider ranges and steps (mm, deg).
 HEAVE_RANGE_MM = (-40.0, 40.0)
 ROLL_RANGE_DEG = (-4.0, 4.0)
 RACK_RANGE_MM = (-40.0, 40.0)
 STEPS = {"heave_mm": 0.5, "roll_deg": 0.05, "rack_mm": 0.5}
-#: Milliseconds between the frames of a play control.
-PLAY_INTERVAL_MS = 80
 #: Points of each curve.
 CURVE_POINTS = 41
-#: Scene units per mm, and the segments of a wheel circle.
+#: Scene units per mm.
 SCALE = 1.0 / 400.0
-WHEEL_SEGMENTS = 36
+#: The ground grid's colour (the other tabs' floor colour, as RGB 0..1).
+GROUND_RGB = tuple(int(FLOOR[k:k + 2], 16) / 255.0 for k in (1, 3, 5))
 #: The ground grid: lines along x and across the track, half-length beyond the wheels (mm).
 GROUND_LINES = 9
 GROUND_MARGIN_MM = 300.0
@@ -108,14 +109,15 @@ def _segments(pose, i: int) -> tuple[np.ndarray, np.ndarray]:
         for a, b in _BODY_SIDE_LINKS:
             segs.append((pts[a][i], pts[b][i]))
             cols.append(GREY)
-    radius = [d.loaded_radius for d in pose.axle.corners]
-    for corner, r in zip((pose.left, pose.right), radius):
-        ring = wheel_circle(corner.points["wheel_center"][i], corner.spin_axis[i], r, WHEEL_SEGMENTS)
-        segs.extend(ring)
-        cols.extend([LIGHT] * WHEEL_SEGMENTS)
-    segs.extend(_ground(pose, i))
-    cols.extend([LIGHT] * (2 * GROUND_LINES))
-    return np.asarray(segs, dtype=float), np.repeat(np.asarray(cols, dtype=np.float32)[:, None, :], 2, axis=1)
+    cols = np.repeat(np.asarray(cols, dtype=np.float32)[:, None, :], 2, axis=1)
+    segs, cols = [np.asarray(segs, dtype=float)], [cols]
+    for corner, d in zip((pose.left, pose.right), pose.axle.corners):
+        segs.append(tyre_segments(corner.points["wheel_center"][i], corner.spin_axis[i], d.loaded_radius,
+                                  corner.contact_patch[i]))
+        cols.append(tyre_colors())
+    segs.append(np.asarray(_ground(pose, i), dtype=float))
+    cols.append(np.full((2 * GROUND_LINES, 2, 3), GROUND_RGB, dtype=np.float32))
+    return np.concatenate(segs), np.concatenate(cols)
 
 
 def _ground(pose, i: int) -> list:
@@ -204,25 +206,6 @@ class AxleScene:
         self._joint_pos.array = self._scene(self._joints(pose, rc))
 
 
-def _slider(name: str, label: str, span: tuple[float, float], tip: str) -> w.FloatSlider:
-    s = w.FloatSlider(value=0.0, min=span[0], max=span[1], step=STEPS[name], description=label,
-                      continuous_update=True, tooltip=tip, readout_format=".2f",
-                      style={"description_width": "72px"}, layout=w.Layout(width="300px"))
-    s.add_class(f"dws-slider-{name}")
-    return s
-
-
-def _play(name: str, slider: w.FloatSlider) -> w.Play:
-    """A play control over the slider's steps, linked to it (frame k -> min + k step)."""
-    frames = int(round((slider.max - slider.min) / slider.step))
-    play = w.Play(value=int(round((slider.value - slider.min) / slider.step)), min=0, max=frames, step=1,
-                  interval=PLAY_INTERVAL_MS, repeat=True, description=f"play {name}",
-                  layout=w.Layout(width="120px"))
-    play.add_class(f"dws-play-{name}")
-    w.dlink((play, "value"), (slider, "value"), transform=lambda k: round(slider.min + k * slider.step, 10))
-    return play
-
-
 def _figure(xlabel: str, ylabel: str, labels: list[str], colors: list[str], cls: str, title: str):
     xs, ys = bq.LinearScale(), bq.LinearScale()
     lines = bq.Lines(x=np.zeros(CURVE_POINTS), y=np.zeros((len(labels), CURVE_POINTS)), scales={"x": xs, "y": ys},
@@ -231,8 +214,8 @@ def _figure(xlabel: str, ylabel: str, labels: list[str], colors: list[str], cls:
     fig = bq.Figure(marks=[lines, marker], title=title,
                     axes=[bq.Axis(scale=xs, label=xlabel), bq.Axis(scale=ys, side="left", label=ylabel)],
                     fig_margin={"top": 40, "bottom": 40, "left": 55, "right": 20},
-                    layout=w.Layout(width="330px", height="260px"))
-    fig.add_class(cls)
+                    layout=w.Layout(width="auto", height="260px", min_width="0"))
+    tagged(fig, cls, "dws-curves")
     return fig, lines, marker
 
 
@@ -250,20 +233,21 @@ class AxleExplorer:
 
     def __init__(self, preset: str = "fs_front_axle", width: int = 600, height: int = 440):
         self.axle = load_axle_preset(preset)
-        self.preset = w.Dropdown(options=list(AXLE_PRESETS), value=preset, description="Axle")
-        self.heave = _slider("heave_mm", "heave mm", HEAVE_RANGE_MM, "Mean wheel travel, + = both wheels up (mm)")
-        self.roll = _slider("roll_deg", "roll deg", ROLL_RANGE_DEG,
-                            "Body roll relative to the ground, + = left side up (ISO 8855, deg)")
-        self.rack = _slider("rack_mm", "rack mm", RACK_RANGE_MM,
-                            "Rack travel, + = both tie_inner points towards +y (left) (mm)")
-        self.play_roll = _play("roll_deg", self.roll)
-        self.play_rack = _play("rack_mm", self.rack)
-        self.status = w.HTML()
-        self.status.add_class("dws-status")
-        self.readout = w.HTML()
-        self.readout.add_class("dws-readout")
-        self.view_buttons = w.ToggleButtons(options=list(VIEWS), value="3D", description="View",
-                                            style={"button_width": "56px"})
+        self.preset = tagged(w.Dropdown(options=list(AXLE_PRESETS), value=preset, description="Axle",
+                                        style={"description_width": "52px"}, layout=w.Layout(width="100%")),
+                             "dws-preset")
+        looks = Looks()
+        self.heave = slider("heave_mm", "heave mm", 0.0, *HEAVE_RANGE_MM, STEPS["heave_mm"], ".1f",
+                            "Mean wheel travel, + = both wheels up (mm); design: 0", looks)
+        self.roll = slider("roll_deg", "roll deg", 0.0, *ROLL_RANGE_DEG, STEPS["roll_deg"], ".2f",
+                           "Body roll relative to the ground, + = left side up (ISO 8855, deg); design: 0", looks)
+        self.rack = slider("rack_mm", "rack mm", 0.0, *RACK_RANGE_MM, STEPS["rack_mm"], ".1f",
+                           "Rack travel, + = both tie_inner points towards +y (left) (mm); design: 0", looks)
+        self.plays = {"roll_deg": PlayControl(self.roll, "roll_deg"), "rack_mm": PlayControl(self.rack, "rack_mm")}
+        self.status = status_widget()
+        self.readout = tagged(w.HTML(), "dws-readout")
+        self.view_buttons = tagged(w.ToggleButtons(options=list(VIEWS), value="3D", style={"button_width": "56px"}),
+                                   "dws-views")
         self.table = axle_sweep(self.axle)
         self.scene = AxleScene(solve_axle(self.axle), self._rc(self.table), width, height)
         self.fig_rack, self.lines_rack, self.mark_rack = _figure(
@@ -280,12 +264,14 @@ class AxleExplorer:
         self.preset.observe(lambda ch: self._load(ch["new"]), names="value")
         self.view_buttons.observe(lambda ch: self.scene.view(ch["new"]), names="value")
         self._load(preset)
-        left = w.VBox([self.preset, self.heave, w.HBox([self.roll, self.play_roll]),
-                       w.HBox([self.rack, self.play_rack]), self.readout], layout=w.Layout(width="440px"))
-        right = w.VBox([self.status, self.view_buttons, self.scene.renderer,
-                        w.HBox([self.fig_rack, self.fig_rc, self.fig_camber])])
-        self.widget = w.HBox([left, right])
-        self.widget.add_class("dws-mode-axle")
+        self.widget = tagged(mode_layout(
+            "Axle: both corners, the body on the rolled ground, the roll centre", self.status,
+            controls=[self.preset, w.HTML("<b>Body motion and steer</b>"),
+                      slider_row(self.heave, 0.0, "design", looks),
+                      slider_row(self.roll, 0.0, "design", looks), self.plays["roll_deg"].widget,
+                      slider_row(self.rack, 0.0, "design", looks), self.plays["rack_mm"].widget],
+            view=[self.view_buttons, self.scene.renderer], readout=self.readout,
+            bottom=[tagged(w.Box([self.fig_rack, self.fig_rc, self.fig_camber]), "dws-figures")]), "dws-mode-axle")
 
     # ---- helpers --------------------------------------------------------------------
     def _rc(self, table) -> np.ndarray:
@@ -295,7 +281,8 @@ class AxleExplorer:
 
     def _load(self, name: str) -> None:
         self.axle = load_axle_preset(name)
-        self.rack.disabled = self.play_rack.disabled = not self.axle.steered
+        play = self.plays["rack_mm"]
+        self.rack.disabled = play.play.disabled = play.speed.disabled = not self.axle.steered
         if not self.axle.steered:
             self.rack.value = 0.0
         self._rack_key = self._roll_key = None

@@ -1,11 +1,11 @@
 """DWS Explorer: the app's top level, one tab per mode, each mode built when first opened.
 
 A mode is anything with a ``widget`` attribute, made by a factory ``f(width, height)``.
-The shipped modes are the paper model and the hardpoints; a third (an axle view, say)
-plugs in with :meth:`Explorer.add_mode`::
+The shipped modes are the paper model, the hardpoints and the axle; another plugs in
+with :meth:`Explorer.add_mode`::
 
     app = Explorer()
-    app.add_mode("Axle", lambda width, height: AxleView(width, height))
+    app.add_mode("My view", lambda width, height: MyView(width, height))
 """
 
 from __future__ import annotations
@@ -27,8 +27,14 @@ def _hardpoint_mode(width: int, height: int):
     return HardpointExplorer(width=width, height=height)
 
 
+def _axle_mode(width: int, height: int):
+    from .axle_mode import AxleExplorer  # noqa: PLC0415  (built on demand)
+
+    return AxleExplorer(width=width, height=height)
+
+
 class Explorer:
-    """The app: paper mode, built now, and further modes built when their tab is opened."""
+    """The app: paper mode, built now; hardpoints and axle built when their tab is opened."""
 
     def __init__(self, width: int = 720, height: int = 540):
         self._size = (width, height)
@@ -40,12 +46,18 @@ class Explorer:
         self.tabs.add_class("dws-tabs")
         self.tabs.observe(self._on_tab, names="selected_index")
         self.add_mode("Hardpoints (mm)", _hardpoint_mode)
+        self.add_mode("Axle", _axle_mode)
         self.widget = w.VBox([stylesheet(), self.tabs], layout=w.Layout(width="100%"))
 
     @property
     def hardpoint(self):
         """The hardpoint mode, or None until its tab was opened."""
         return self.modes[1]
+
+    @property
+    def axle(self):
+        """The axle mode, or None until its tab was opened."""
+        return self.modes[2]
 
     def add_mode(self, title: str, factory: Callable[[int, int], object]) -> int:
         """Add a tab whose mode ``factory(width, height)`` builds when the tab is first opened

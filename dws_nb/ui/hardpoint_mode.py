@@ -4,8 +4,11 @@ One controller again: (design, travel, rack) -> :func:`dws_nb.corner.solve.solve
 :func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; curves over travel and
 rack are recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes.
 
-Analysis panels sit in a tab strip under the view (``self.panels``); the curves are the
-first.  Another panel (a sensitivity chart, an optimiser) plugs in with
+Analysis panels sit in a tab strip under the view (``self.panels``): the curves, the
+sensitivity tornado (:class:`~dws_nb.ui.tornado.TornadoPanel`, recomputed after a change
+only while its tab is shown; a click on a bar selects that coordinate in the nudge boxes)
+and the optimiser (:class:`~dws_nb.ui.optimise_panel.OptimisePanel`, Apply goes through
+:meth:`HardpointExplorer.set_design`).  Another panel plugs in with
 :meth:`HardpointExplorer.add_panel`; it can read ``self.design`` and call
 :meth:`HardpointExplorer.set_design` to propose a new one.
 """
@@ -27,9 +30,11 @@ from ..corner.result import CornerPose
 from ..corner.solve import solve
 from ..corner.sweep import sweep
 from .controls import Looks, PlayControl, slider, slider_row, status_html, status_widget
-from .layout import legend_html, mode_layout, tagged
+from .layout import WhenShown, legend_html, mode_layout, tagged
 from .numfmt import fmt
+from .optimise_panel import OptimisePanel
 from .scene import HARDPOINTS, SuspensionScene
+from .tornado import TornadoPanel
 
 TRAVEL_RANGE_MM = (-80.0, 80.0)
 RACK_RANGE_MM = (-40.0, 40.0)
@@ -40,6 +45,9 @@ CURVE_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"]
 RC_KEY, RC_COLOR = "roll_center_z_mm", "#444444"
 #: What the preset selector says after an upload.
 UPLOADED = "{name} (uploaded)"
+#: The note a design applied from the Optimise panel carries.
+NUDGE_TITLE = "<b>Move a hardpoint (mm)</b>"
+OPTIMISED = "Applied the optimised design (Optimise panel)."
 
 
 def outputs_html(design: D.Design, met: M.Metrics) -> str:
@@ -102,6 +110,7 @@ class HardpointExplorer:
         self.coords = [tagged(w.FloatText(description=c, step=1.0, layout=w.Layout(width="auto", flex="1 1 0",
                                                                                    min_width="90px"),
                                           style={"description_width": "14px"}), f"dws-nudge-{c}") for c in "xyz"]
+        self.nudge_title = tagged(w.HTML(NUDGE_TITLE), "dws-nudge-title")
         self.status = status_widget()
         self.readout = tagged(w.HTML(), "dws-readout")
         self.downloads = w.HTML()
@@ -138,14 +147,19 @@ class HardpointExplorer:
         self.pin_button.observe(lambda ch: self.pin(ch["new"]), names="value")
         self._preset_name = preset
         self._solved: tuple | None = None
+        self.panels = tagged(w.Tab(children=[self.curves_panel], titles=("Curves",)), "dws-panels")
+        self.tornado = TornadoPanel(lambda: self.design, self.pose, self.select_coordinate)
+        self.optimiser = OptimisePanel(lambda: self.design, lambda d: self.set_design(d, OPTIMISED))
+        self._sensitivity = WhenShown(self.panels, self.add_panel("Sensitivity", self.tornado.widget),
+                                      self.tornado.refresh)
+        self.add_panel("Optimise", self.optimiser.widget)
         self.update()
 
-        self.panels = tagged(w.Tab(children=[self.curves_panel], titles=("Curves",)), "dws-panels")
         controls = [self.preset, w.HBox([self.reload, self.upload], layout=w.Layout(flex_flow="row wrap")),
                     w.HTML("<b>Travel and steer (mm)</b>"),
                     slider_row(self.travel, 0.0, "design", looks), self.plays["travel_mm"].widget,
                     slider_row(self.rack, 0.0, "design", looks), self.plays["rack_mm"].widget,
-                    w.HTML("<b>Move a hardpoint (mm)</b>"), self.point,
+                    self.nudge_title, self.point,
                     w.HBox(self.coords, layout=w.Layout(width="100%")), self.downloads]
         bar = w.HBox([self.view_buttons, *self.toggles.values(), self.pin_button],
                      layout=w.Layout(flex_flow="row wrap", align_items="center"))
@@ -159,6 +173,20 @@ class HardpointExplorer:
         self.panels.children = (*self.panels.children, widget)
         self.panels.set_title(len(self.panels.children) - 1, title)
         return len(self.panels.children) - 1
+
+    def pose(self) -> tuple[float, float]:
+        """The pose on screen: ``(travel_mm, rack_mm)``."""
+        return float(self.travel.value), float(self.rack.value)
+
+    def select_coordinate(self, point: str, axis: str) -> None:
+        """Select ``point``'s ``axis`` ("x", "y" or "z") in the nudge boxes (a tornado bar's click)."""
+        if point not in self.point.options:  # a damper point: the editor lists the design's points
+            self.point.options = list(self.design.hardpoints)
+        self.point.value = point
+        for box, c in zip(self.coords, "xyz"):
+            (box.add_class if c == axis else box.remove_class)("dws-nudge-selected")
+        self.nudge_title.value = (f"{NUDGE_TITLE} <span class='dws-nudge-picked' style='color:#7a4b00'>"
+                                  f"selected: {html.escape(point)} {axis}</span>")
 
     # ---- helpers --------------------------------------------------------------------
     def _tyre(self, pose: CornerPose):
@@ -205,7 +233,10 @@ class HardpointExplorer:
         """Show ``design`` (from a preset, an upload, an edit or a plugged-in panel)."""
         self.design = design
         self._version += 1
+        if self.point.value not in design.hardpoints:  # a damper point, and this design has none
+            self.point.options = list(D.POINT_NAMES)
         self._fill_coords()
+        self.optimiser.follow(design)
         pose = solve(design, float(self.travel.value), float(self.rack.value))
         if pose.ok:
             self.scene.fit(pose.points, self._tyre(pose), ground_z=float(solve(design).contact_patch[2]))
@@ -273,7 +304,7 @@ class HardpointExplorer:
     def update(self, note: str = "") -> None:
         """Solve the pose, refresh scene, outputs, status and curves; never raises."""
         try:
-            travel, rack = float(self.travel.value), float(self.rack.value)
+            travel, rack = self.pose()
             if not note and self._solved == (self._version, travel, rack):
                 return  # a page echoing a value back is no change
             pose = solve(self.design, travel, rack)
@@ -288,6 +319,7 @@ class HardpointExplorer:
                 self.scene.show(pose.points, tyre=self._tyre(pose))
                 self._overlays(pose, met)
             self._update_curves()
+            self._sensitivity()
             self._solved = (self._version, travel, rack)
         except Exception:  # the UI boundary: keep the app alive and say what happened
             self.status.value = status_html("error", "internal error, the app keeps running: "
@@ -304,7 +336,7 @@ class HardpointExplorer:
         self.scene.set_overlay("rc", [[C, rc]], [rc])
 
     def _update_curves(self) -> None:
-        travel, rack = float(self.travel.value), float(self.rack.value)
+        travel, rack = self.pose()
         if (self._version, rack) != self._travel_key:  # the curves over travel depend on design and rack
             t = np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS)
             table = sweep(self.design, travel_mm=t, rack_mm=rack)

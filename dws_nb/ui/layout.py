@@ -41,6 +41,8 @@ CSS = f"""
 .dws-readout table {{ border-collapse: collapse; }}
 .dws-readout td, .dws-readout th {{ padding: 1px 6px; }}
 .dws-readout th {{ text-align: left; border-bottom: 1px solid #bbb; }}
+.dws-focus {{ outline: 3px solid #f39c12 !important; outline-offset: 1px; background: #fff4dc; border-radius: 4px; }}
+.dws-nudge-selected input {{ outline: 3px solid #f39c12; background: #fff4dc; }}
 """
 
 
@@ -61,6 +63,29 @@ def mode_layout(title: str, status: w.Widget, controls: list[w.Widget], view: li
     row = tagged(w.Box([tagged(w.VBox(controls), "dws-controls"), tagged(w.VBox(view), "dws-view"), readout,
                         tagged(w.VBox(bottom), "dws-bottom")]), "dws-row")
     return tagged(w.VBox([w.HTML(f"<h3 style='margin:4px 0'>{html.escape(title)}</h3>"), status, row]), "dws-app")
+
+
+class WhenShown:
+    """Run ``refresh`` now if tab ``index`` of ``tabs`` is on screen, else when it is next
+    opened: an analysis panel costs nothing while it is hidden.  Call the object after each
+    change of what the panel shows."""
+
+    def __init__(self, tabs: w.Tab, index: int, refresh):
+        self.tabs, self.index, self.refresh, self.stale = tabs, index, refresh, False
+        tabs.observe(self._on_tab, names="selected_index")
+
+    def __call__(self) -> None:
+        self.stale = True
+        if self.tabs.selected_index == self.index:
+            self._run()
+
+    def _on_tab(self, change) -> None:
+        if change["new"] == self.index and self.stale:
+            self._run()
+
+    def _run(self) -> None:
+        self.stale = False
+        self.refresh()
 
 
 def legend_html(labels, colors, dashed_note: bool = False) -> str:

@@ -96,10 +96,9 @@ class OptimisePanel:
         header = w.HTML("<small>output · travel (mm) · rack (mm) · value · weight</small>")
         self.add = w.Button(description="Add target", icon="plus")
         self.add.on_click(lambda _: self.add_target())
-        self.free = {(p, a): w.ToggleButton(description=a, value=False, layout=w.Layout(width="36px"))
-                     for p in d.hardpoints for a in AXES}
-        free_rows = [w.HBox([w.Label(p, layout=w.Layout(width="120px"))] + [self.free[(p, a)] for a in AXES])
-                     for p in d.hardpoints]
+        self.free: dict[tuple[str, str], w.ToggleButton] = {}
+        self.free_box = w.VBox()
+        self._free_rows(d)
         self.bounds = w.BoundedFloatText(value=DEFAULT_BOUND_MM, min=0.001, max=1e4, description="± mm",
                                          layout=w.Layout(width="150px"))
         self.run_button = w.Button(description="Run", button_style="primary", icon="play")
@@ -112,6 +111,7 @@ class OptimisePanel:
         self.discard_button.on_click(lambda _: self.discard())
         self.progress = w.IntProgress(value=0, min=0, max=MAX_EVALUATIONS, description="iteration",
                                       layout=w.Layout(width="320px"))
+        self.progress.add_class("dws-optimise-progress")
         xs, ys = bq.LinearScale(), bq.LogScale()
         self.cost_line = bq.Lines(x=[], y=[], scales={"x": xs, "y": ys}, marker="circle")
         self.cost_plot = bq.Figure(marks=[self.cost_line], axes=[bq.Axis(scale=xs, label="iteration"),
@@ -125,7 +125,7 @@ class OptimisePanel:
             wid.add_class(f"dws-optimise-{cls}")
         self.widget = w.VBox([
             w.HTML("<b>Targets</b>"), header, self.rows_box, self.add,
-            w.HTML("<b>Free coordinates</b>"), w.VBox(free_rows), self.bounds,
+            w.HTML("<b>Free coordinates</b>"), self.free_box, self.bounds,
             w.HBox([self.run_button, self.cancel_button, self.progress]), self.cost_plot, self.status,
             self.summary, w.HBox([self.apply_button, self.discard_button]),
         ])
@@ -133,6 +133,31 @@ class OptimisePanel:
         self.add_target(default)
 
     # ---- editing ------------------------------------------------------------------
+
+    def _free_rows(self, d: Design) -> None:
+        """One row of x/y/z toggles (tagged ``dws-free-<point>-<axis>``) per hardpoint of ``d``."""
+        for p in d.hardpoints:
+            for a in AXES:
+                if (p, a) not in self.free:
+                    self.free[(p, a)] = w.ToggleButton(description=a, value=False, layout=w.Layout(width="36px"))
+                    self.free[(p, a)].add_class(f"dws-free-{p}-{a}")
+        self.free_box.children = [w.HBox([w.Label(p, layout=w.Layout(width="120px"))]
+                                         + [self.free[(p, a)] for a in AXES]) for p in d.hardpoints]
+
+    def follow(self, design: Design) -> None:
+        """The app shows ``design`` now: offer its outputs and hardpoints (ticks and targets kept
+        where they still apply)."""
+        outputs = M.output_keys(design)
+        if outputs != self._outputs:
+            self._outputs = outputs
+            for r in self.rows:
+                keep = r.output.value if r.output.value in outputs else outputs[0]
+                r.output.options = outputs
+                r.output.value = keep
+        for (p, _), b in self.free.items():
+            if p not in design.hardpoints:
+                b.value = False
+        self._free_rows(design)
 
     def add_target(self, output: str | None = None, **fields) -> TargetRow:
         row = TargetRow(self._outputs, self._remove, output, **fields)

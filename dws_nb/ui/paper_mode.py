@@ -2,7 +2,10 @@
 
 One controller, :meth:`PaperExplorer.update`, runs on every change: parameters from the
 sliders -> :func:`dws_nb.solve_paper` (continuity with what is on screen) -> scene,
-readouts, status line and curves.  The UI holds no physics.
+readouts, status line and curves.  Under the view, a tab strip holds the curves and the
+sensitivity tornado over Table 2 (:class:`~dws_nb.ui.tornado.PaperTornadoPanel`, recomputed
+only while its tab is shown; a click on a bar opens that parameter's section and
+highlights its slider).  The UI holds no physics.
 """
 
 from __future__ import annotations
@@ -19,13 +22,16 @@ from .. import paper
 from ..corner.from_paper import steering_axis_from_paper
 from .controls import (Looks, PlayControl, baseline_ticks_css, grouped, paper_sliders, slider_row, slider_value,
                        status_html, status_widget)
-from .layout import legend_html, mode_layout, stylesheet, tagged
+from .layout import WhenShown, legend_html, mode_layout, stylesheet, tagged
 from .numfmt import fmt
 from .scene import PAPER, SuspensionScene
+from .tornado import PaperTornadoPanel
 
 #: beta values of the live curves (rad): the whole slider range.
 CURVE_BETA = np.linspace(-np.pi, np.pi, 181)
 CURVE_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#111111", "#ff7f0e"]
+#: The class of the slider row a tornado click picked (an orange outline, layout.CSS).
+FOCUS = "dws-focus"
 #: Help of the steering-axis readout (the hover text).
 AXIS_HELP = ("caster: side-view angle of LCAout->UCAout to the vertical, + = top rearward; KPI: front-view, "
              "+ = top inboard (ISO 8855 after the axis map of CONVENTIONS.md)")
@@ -62,8 +68,9 @@ class PaperExplorer:
     def __init__(self, width: int = 720, height: int = 540):
         looks = Looks()
         self.sliders = paper_sliders(looks)
-        rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2", looks) for p in paper.PARAMETERS}
-        self.sections = grouped(rows, looks)
+        self.rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2", looks)
+                     for p in paper.PARAMETERS}
+        self.sections = grouped(self.rows, looks)
         self.play = PlayControl(self.sliders["beta"], "beta")
         self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button = tagged(w.Button(description="Reset all to Table 2",
@@ -92,6 +99,12 @@ class PaperExplorer:
         self._solved: dict | None = None  # the parameters on screen
         self._curve_key: tuple | None = None
         self._picking = False
+        self.tornado = PaperTornadoPanel(self.params, self.focus_parameter)
+        self.analysis = tagged(w.Tab(children=[w.VBox([w.HTML(legend_html(paper.UNKNOWNS, CURVE_COLORS,
+                                                                          dashed_note=True)), self.figure]),
+                                               self.tornado.widget], titles=("Curves", "Sensitivity")),
+                               "dws-panels")
+        self._sensitivity = WhenShown(self.analysis, 1, self.tornado.refresh)
 
         for s in self.sliders.values():
             s.observe(self._on_slider, names="value")
@@ -108,7 +121,7 @@ class PaperExplorer:
             "DWS Explorer — the paper's double wishbone model", self.status,
             controls=[self.reset_button, *(s.widget for s in self.sections)],
             view=[bar, self.scene.renderer], readout=self.readout,
-            bottom=[w.HTML(legend_html(paper.UNKNOWNS, CURVE_COLORS, dashed_note=True)), self.figure])
+            bottom=[self.analysis])
         self.widget.children = (stylesheet(baseline_ticks_css(self.sliders, dict(paper.BASELINE))),
                                 *self.widget.children)
 
@@ -150,6 +163,15 @@ class PaperExplorer:
             if on:
                 self.reference.y = self.curves.y
             self.reference.visible = bool(on and self.curves.visible)
+
+    def focus_parameter(self, name: str) -> None:
+        """Open ``name``'s section and outline its slider row (a tornado bar's click)."""
+        group = paper.PARAMETER_BY_NAME[name].group
+        for sec in self.sections:
+            if sec.title == group:
+                sec.header.value = True
+        for n, row in self.rows.items():
+            (row.add_class if n == name else row.remove_class)(FOCUS)
 
     # ---- controller -----------------------------------------------------------------
     def params(self) -> dict[str, float]:
@@ -195,6 +217,7 @@ class PaperExplorer:
                 self._picking = False
             self._draw(self.result.chosen_index or 0)
             self._update_curves(params)
+            self._sensitivity()
         except Exception:  # the UI boundary: keep the app alive and say what happened
             self.status.value = status_html("error", "internal error, the app keeps running: "
                                              + traceback.format_exc(limit=1).strip().splitlines()[-1])
