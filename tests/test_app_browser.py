@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+import app_harness
 import dws_nb
 from dws_nb.corner import design as D
 from app_harness import (FLOOR_RGB, LAB_SIZES, PAPER_SCOPE, ROOT, VOILA_SIZES, Watch, browser, browser_page,
@@ -302,6 +303,142 @@ def test_hardpoint_mode_in_the_browser(app):
     _wait_text(page, status, "travel 80 mm")
     for toggle in ("dws-show-axis", "dws-show-ic", "dws-show-rc", "dws-pin"):
         page.locator(f"{HP_SCOPE} .{toggle}").first.click()
+
+
+# ---- hardpoint tab: sensitivity and optimise panels; the axle tab ---------------------------
+
+def _panel(page, scope, title):
+    """Open the analysis panel ``title`` of a mode (its tab strip under the view)."""
+    page.locator(f"{scope} .dws-panels .lm-TabBar-tabLabel", has_text=title).first.click()
+
+
+def _bars(page, scope):
+    """The tornado's bars as drawn: one SVG rect per bar, with its size in px."""
+    return page.evaluate("""(s) => [...document.querySelectorAll(s + ' .dws-tornado rect.bar')].map(
+        r => { const b = r.getBoundingClientRect(); return {w: b.width, h: b.height}; })""", scope)
+
+
+def _wait_bars(page, scope, n):
+    page.wait_for_function("([s, n]) => [...document.querySelectorAll(s + ' .dws-tornado rect.bar')].filter("
+                           "r => r.getBoundingClientRect().height > 0).length === n", arg=[scope, n], timeout=20_000)
+
+
+def test_the_tornado_renders_and_a_click_selects_the_coordinate(app):
+    from dws_nb.ui.tornado import BARS  # noqa: PLC0415
+
+    page, _ = app
+    page.set_viewport_size({"width": 1280, "height": 800})
+    _tab(page, "Hardpoints (mm)")
+    page.wait_for_selector(f"{HP_SCOPE} .dws-scene canvas", timeout=60_000)
+    page.locator(f"{HP_SCOPE} .dws-preset select").select_option("fs_front")
+    _wait_text(page, f"{HP_SCOPE} .dws-status", "Loaded preset fs_front")
+    set_slider(page, "travel_mm", 20, HP_SCOPE)
+    _wait_text(page, f"{HP_SCOPE} .dws-status", "travel 20 mm")
+    _panel(page, HP_SCOPE, "Sensitivity")
+    _wait_bars(page, HP_SCOPE, BARS)
+    bars = _bars(page, HP_SCOPE)
+    assert all(b["w"] > 0 and b["h"] > 2 for b in bars), bars
+    note = _text(page, f"{HP_SCOPE} .dws-tornado-note")
+    assert "bump_steer_deg_per_mm" in note and "travel 20 mm" in note
+    rows = dws_nb.sensitivity(dws_nb.load_preset("fs_front"), 20.0, 0.0).ranked("bump_steer_deg_per_mm", (), BARS)
+    assert max(bars, key=lambda b: b["w"]) == bars[0]  # the largest effect first
+    select = page.locator(f"{HP_SCOPE} .dws-controls select").nth(1)  # the nudge editor's point
+    k = next(i for i, (p, _, _) in enumerate(rows) if p != select.input_value())
+    point, axis, _ = rows[k]
+    page.locator(f"{HP_SCOPE} .dws-tornado rect.bar").nth(k).click()
+    page.wait_for_function("([s, p]) => document.querySelectorAll(s + ' .dws-controls select')[1].value === p",
+                           arg=[HP_SCOPE, point], timeout=10_000)
+    page.wait_for_selector(f"{HP_SCOPE} .dws-nudge-{axis}.dws-nudge-selected", timeout=10_000)
+    assert page.locator(f"{HP_SCOPE} .dws-nudge-selected").count() == 1
+    assert f"selected: {point} {axis}" in _text(page, f"{HP_SCOPE} .dws-nudge-title")
+    want = getattr(dws_nb.load_preset("fs_front"), point)["xyz".index(axis)]
+    shown = float(page.locator(f"{HP_SCOPE} .dws-nudge-{axis} input").input_value())
+    assert shown == pytest.approx(want)
+    page.locator(f"{HP_SCOPE} .dws-tornado").first.scroll_into_view_if_needed()
+    page.wait_for_timeout(300)
+    page.screenshot(path=str(ARTIFACTS / "hardpoints_sensitivity_1280x800.png"))
+
+
+def _progress(page):
+    """The optimiser's progress bar as drawn: its filled fraction (0..1)."""
+    return page.evaluate("""() => { const b = document.querySelector('.dws-optimise-progress .progress-bar');
+        return b ? parseFloat(b.style.width || b.style.height || '0') / 100 : -1; }""")
+
+
+def test_an_optimisation_shows_progress_can_be_cancelled_and_the_page_answers_during_it(app):
+    page, _ = app
+    page.set_viewport_size({"width": 1440, "height": 900})
+    _tab(page, "Hardpoints (mm)")
+    _panel(page, HP_SCOPE, "Optimise")
+    page.wait_for_selector(f"{HP_SCOPE} .dws-optimise-run", timeout=20_000)
+    # a long problem: bump steer and camber both zero over the whole travel, twelve coordinates free
+    page.locator(f"{HP_SCOPE} .dws-optimise-add").click()
+    page.wait_for_function("(s) => document.querySelectorAll(s + ' .dws-target-output').length === 2",
+                           arg=HP_SCOPE, timeout=10_000)
+    page.locator(f"{HP_SCOPE} .dws-target-output select").nth(1).select_option("camber_deg")
+    for k in range(2):
+        box = page.locator(f"{HP_SCOPE} .dws-target-travel input").nth(k)
+        box.fill("-70:70:0.1")
+        box.press("Enter")
+    for p in ("tie_inner", "tie_outer", "uca_outer", "lca_outer"):
+        for a in "xyz":
+            page.locator(f"{HP_SCOPE} .dws-free-{p}-{a}").click()
+    page.wait_for_function("(s) => document.querySelectorAll(s + ' .dws-free-lca_outer-z.mod-active').length",
+                           arg=HP_SCOPE, timeout=10_000)
+    readout = f"{HP_SCOPE} .dws-readout"
+    page.locator(f"{HP_SCOPE} .dws-optimise-run").click()
+    page.wait_for_function("() => { const b = document.querySelector('.dws-optimise-progress .progress-bar');"
+                           " return b && parseFloat(b.style.width) > 0; }", timeout=30_000)
+    first = _progress(page)
+    # the page answers a slider during the run: the outputs table follows the travel
+    before = _text(page, readout)
+    set_slider(page, "travel_mm", -15, HP_SCOPE)
+    page.wait_for_function("([s, t]) => document.querySelector(s).innerText !== t", arg=[readout, before],
+                           timeout=10_000)
+    _wait_text(page, f"{HP_SCOPE} .dws-status", "travel -15 mm")
+    assert not page.locator(f"{HP_SCOPE} .dws-optimise-cancel").is_disabled()  # still running
+    page.wait_for_function("(v) => { const b = document.querySelector('.dws-optimise-progress .progress-bar');"
+                           " return parseFloat(b.style.width) / 100 > v; }", arg=first, timeout=30_000)
+    assert page.locator(f"{HP_SCOPE} .dws-optimise-cost path.line").count() >= 1
+    page.locator(f"{HP_SCOPE} .dws-optimise-cancel").click()
+    _wait_text(page, f"{HP_SCOPE} .dws-optimise-status", "cancelled", timeout=30_000)
+    assert not page.locator(f"{HP_SCOPE} .dws-optimise-apply").is_disabled()
+    page.locator(f"{HP_SCOPE} .dws-optimise-discard").click()
+    _wait_text(page, f"{HP_SCOPE} .dws-optimise-status", "unchanged")
+    _panel(page, HP_SCOPE, "Curves")
+
+
+AXLE_SCOPE = ".dws-mode-axle"
+
+
+def test_the_axle_tab_draws_follows_the_roll_and_fits_the_screens(app):
+    from dws_nb.axle.model import load_axle_preset  # noqa: PLC0415
+
+    page, _ = app
+    page.set_viewport_size({"width": 1280, "height": 800})
+    _tab(page, "Axle")
+    canvas = f"{AXLE_SCOPE} .dws-scene canvas"
+    page.wait_for_selector(canvas, timeout=60_000)
+    page.wait_for_timeout(800)
+    colours = pixel_stats(page, canvas, {**{k: v for k, v in app_harness.LINK_COLOURS.items() if k != "orange"},
+                                         "floor": FLOOR_RGB}, tol=30)
+    for c in ("red", "purple", "green", "black", "floor"):
+        assert colours[c]["count"] > 100, colours
+    rc = f"{AXLE_SCOPE} .dws-roll_center_y_mm"
+    assert abs(float(_text(page, rc))) < 1e-6  # a symmetric axle at zero roll: on the centreline
+    drawn = page.locator(canvas).first.screenshot()
+    set_slider(page, "roll_deg", 2, AXLE_SCOPE)
+    _wait_text(page, f"{AXLE_SCOPE} .dws-status", "roll 2 deg")
+    want = dws_nb.axle_sweep(load_axle_preset("fs_front_axle"), 0.0, 2.0, 0.0)["roll_center_y_mm"][0]
+    assert float(_text(page, rc)) == pytest.approx(want, abs=0.006) and abs(want) > 20
+    page.wait_for_timeout(400)
+    assert page.locator(canvas).first.screenshot() != drawn  # the drawing rolled too
+    page.screenshot(path=str(ARTIFACTS / "axle_1280x800.png"))
+    problems = _check_sizes(page, AXLE_SCOPE, "axle", sizes=((1024, 768), (1280, 800), (1920, 1080)))
+    assert not problems, problems
+    set_slider(page, "roll_deg", 0, AXLE_SCOPE)
+    _wait_text(page, f"{AXLE_SCOPE} .dws-status", "roll 0 deg")
+    page.set_viewport_size({"width": 1440, "height": 900})
 
 
 def test_no_kernel_error_no_console_error_and_nothing_from_the_internet(app, server):

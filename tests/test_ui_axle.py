@@ -8,9 +8,11 @@ import pythreejs as three
 import pytest
 
 import dws_nb
+from dws_nb.axle import metrics as XM
 from dws_nb.axle.solve import solve_axle
 from dws_nb.ui import axle_mode
 from dws_nb.ui.axle_mode import AxleExplorer, _JOINTS
+from dws_nb.ui.numfmt import fmt
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +30,12 @@ def _drawn_rc(app) -> np.ndarray:
 
 
 def _value(app, key):
-    return float(re.search(rf"class='dws-{key}' style='text-align:right'>([^<]+)<", app.readout.value).group(1))
+    return re.search(rf"class='dws-{key}' style='text-align:right'>([^<]+)<", app.readout.value).group(1)
+
+
+def _shown(table, key):
+    """How the readout must show ``key`` of row 0: the fixed decimals of its unit."""
+    return fmt(float(table[key][0]), XM.UNITS[key])
 
 
 def test_sliders_and_play_controls_are_tagged(app):
@@ -48,9 +55,9 @@ def test_the_scene_draws_both_corners_at_the_solvers_pose(app):
     t = dws_nb.axle_sweep(app.axle, -5.0, 1.5, 10.0)
     z0 = float(np.mean(app.axle.design_contact_patches[:, 2]))
     assert _drawn_rc(app)[1:] == pytest.approx([t["roll_center_y_mm"][0], t["roll_center_z_mm"][0] + z0], abs=1e-3)
-    assert _value(app, "roll_center_y_mm") == pytest.approx(t["roll_center_y_mm"][0], rel=1e-3)
-    assert _value(app, "ackermann_pct") == pytest.approx(t["ackermann_pct"][0], rel=1e-3)
-    assert "OK" in app.status.value
+    assert _value(app, "roll_center_y_mm") == _shown(t, "roll_center_y_mm")
+    assert _value(app, "ackermann_pct") == _shown(t, "ackermann_pct") != "—"
+    assert "OK" in app.status.value and "At heave -5 mm, roll 1.5 deg, rack 10 mm: " in app.status.value
 
 
 def test_the_roll_centre_moves_with_the_roll(app):
@@ -72,7 +79,7 @@ def test_play_drives_the_slider_and_the_pose(app):
     play_rack.value = play_rack.max
     assert app.rack.value == pytest.approx(app.rack.max)
     t = dws_nb.axle_sweep(app.axle, 0.0, 0.0, app.rack.max)
-    assert _value(app, "steer_deg_left") == pytest.approx(t["steer_deg_left"][0], rel=1e-3)
+    assert _value(app, "steer_deg_left") == _shown(t, "steer_deg_left")
     app.rack.value = 0.0  # back to rack 0 for the next tests
     assert play_rack.value == frames // 2  # a move puts the play head there
 
@@ -136,3 +143,10 @@ def test_the_floor_is_the_rolled_ground_under_both_tyres(app, roll):
     joints = app.scene.to_mm(app.scene._joint_pos.array[:-1])
     assert ((joints - cl) @ n).min() > 0.0 if n[2] > 0 else ((joints - cl) @ n).max() < 0.0
     app.roll.value = 0.0
+
+
+def test_no_number_shows_noise_or_negative_zero(app):
+    app.heave.value, app.rack.value, app.roll.value = 0.0, 0.0, 0.0
+    values = re.findall(r"text-align:right'>([^<]+)<", app.readout.value)
+    assert values and not [v for v in values if "e-" in v or v.startswith("-0") and float(v) == 0.0]
+    assert _value(app, "roll_center_y_mm") == "0.00"  # a symmetric axle at zero roll: on the centreline

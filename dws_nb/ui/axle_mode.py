@@ -30,6 +30,7 @@ from ..axle.solve import solve_axle
 from ..axle.sweep import axle_sweep
 from .controls import Looks, PlayControl, slider, slider_row, status_html, status_widget
 from .layout import mode_layout, tagged
+from .numfmt import fmt
 from .scene import FLOOR, GREY, HARDPOINTS, ORANGE
 from .scene_geometry import look_at_quaternion, tyre_colors, tyre_segments
 
@@ -73,10 +74,6 @@ READOUT = (("travel_mm_left", "travel left"), ("travel_mm_right", "travel right"
            ("anti_lift_pct_left", "anti-lift"))
 
 
-def _fmt(v: float) -> str:
-    return "—" if not math.isfinite(v) else f"{v:.4g}" if abs(v) < 1e4 else f"{v:.0f}"
-
-
 def readout_html(table, row: int = 0) -> str:
     """The readout: the axle outputs of one table row, key, value, unit; the sign rule as
     each row's tooltip."""
@@ -88,7 +85,7 @@ def readout_html(table, row: int = 0) -> str:
         base = key.removesuffix("_left") if key.startswith("anti_") else key
         unit = XM.UNITS.get(key, "%")
         tip = html.escape(XM.HELP.get(key, f"{base}: the corners' (CONVENTIONS.md), left side"), quote=True)
-        rows.append(f"<tr title='{tip}'><td>{label}</td><td class='dws-{key}' style='text-align:right'>{_fmt(v)}</td>"
+        rows.append(f"<tr title='{tip}'><td>{label}</td><td class='dws-{key}' style='text-align:right'>{fmt(v, unit)}</td>"
                     f"<td>{html.escape(unit)}</td></tr>")
     return ("<div style='font-family:monospace;font-size:12px'><table class='dws-axle-outputs'>"
             "<tr><th>output</th><th>value</th><th>unit</th></tr>" + "".join(rows) + "</table></div>")
@@ -300,12 +297,11 @@ class AxleExplorer:
             if ok:
                 self.scene.show(pose, self._rc(table))
                 self.table = table
-            text = table["message"][0] if table["message"][0] else f"Assembles at heave {h:g} mm, roll {phi:g} deg, " \
-                                                                   f"rack {rack:g} mm."
+            text = f"At heave {h:g} mm, roll {phi:g} deg, rack {rack:g} mm: " + (table["message"][0] or "assembles.")
             if not ok:
                 text += " The drawing keeps the last pose that assembled."
+            self.readout.value = readout_html(table)  # the numbers first (the front-end keeps the order)
             self.status.value = status_html(str(table["status"][0]), " ".join(t for t in (note, text) if t))
-            self.readout.value = readout_html(table)
             self._update_curves(h, phi, rack)
         except Exception:  # the UI boundary: keep the app alive and say what happened
             self.status.value = status_html("error", "internal error, the app keeps running: "

@@ -6,7 +6,7 @@ import math
 
 #: Decimals shown per unit.  A value is rounded to these before printing, so round-off
 #: noise (``-6.4e-15 deg``) shows as ``0.000`` and never as ``-0.000``.
-DECIMALS = {"deg": 3, "mm": 2, "units": 4, "rad": 6, "%": 1, "deg/mm": 4, "-": 4, "N/mm": 2}
+DECIMALS = {"deg": 3, "mm": 2, "units": 4, "rad": 6, "%": 1, "deg/mm": 4, "-": 4, "N/mm": 2, "deg/deg": 4}
 #: What a value that is not finite shows (an undefined output, a missing solution).
 UNDEFINED = "—"
 

@@ -66,6 +66,8 @@ class TargetRow:
         self.remove = w.Button(description="✕", tooltip="remove this target", layout=w.Layout(width="34px"))
         self.remove.on_click(lambda _: on_remove(self))
         self.widget = w.HBox([self.output, self.travel, self.rack, self.value, self.weight, self.remove])
+        for name in ("output", "travel", "rack", "value", "weight"):
+            getattr(self, name).add_class(f"dws-target-{name}")
 
     def target(self, k: int) -> dict:
         return {"output": self.output.value, "travel_mm": _numbers(self.travel.value, f"target {k} travel"),
@@ -95,6 +97,7 @@ class OptimisePanel:
         self.rows_box = w.VBox()
         header = w.HTML("<small>output · travel (mm) · rack (mm) · value · weight</small>")
         self.add = w.Button(description="Add target", icon="plus")
+        self.add.add_class("dws-optimise-add")
         self.add.on_click(lambda _: self.add_target())
         self.free: dict[tuple[str, str], w.ToggleButton] = {}
         self.free_box = w.VBox()
