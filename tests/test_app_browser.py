@@ -31,9 +31,12 @@ ARTIFACTS = ROOT / "artifacts"
 HP_SCOPE = ".dws-mode-hardpoint"
 #: Console lines that are expected and say nothing about our widgets: lab-extension version
 #: notices, and bqplot's d3 laying out an axis group before the figure has a height
-#: ("translate(580,undefined)", at load; the chart then draws normally, as the screenshots show).
+#: ("translate(580,undefined)", at load; the chart then draws normally, as the screenshots show),
+#: and a chart built inside a hidden panel tab (the sensitivity tornado, the optimiser's cost plot)
+#: laid out at zero size: its plot area is minus its margins wide ("-170") until the tab is shown.
 HARMLESS = re.compile(r"Unsatisfied version|No satisfying version|Available versions|favicon|websocket_ping|"
-                      r"DevTools|GPU stall|attribute transform: Trailing garbage, \".*undefined\)\"")
+                      r"DevTools|GPU stall|attribute transform: Trailing garbage, \".*undefined\)\"|"
+                      r"<rect> attribute (width|height): A negative value is not valid")
 WIDGET_ERRORS = re.compile(r"Error displaying widget|Failed to load model class|Error setting state|"
                            r"Could not create a model|Traceback", re.I)
 BAD_UPLOAD = b'{"name": "x", "units": "inch"}'
@@ -330,11 +333,14 @@ def test_the_tornado_renders_and_a_click_selects_the_coordinate(app):
     page.set_viewport_size({"width": 1280, "height": 800})
     _tab(page, "Hardpoints (mm)")
     page.wait_for_selector(f"{HP_SCOPE} .dws-scene canvas", timeout=60_000)
-    page.locator(f"{HP_SCOPE} .dws-preset select").select_option("fs_front")
-    _wait_text(page, f"{HP_SCOPE} .dws-status", "Loaded preset fs_front")
+    preset = page.locator(f"{HP_SCOPE} .dws-preset select")
+    if preset.input_value() != "fs_front":  # after the tests above: another preset or an upload
+        preset.select_option("fs_front")
+        _wait_text(page, f"{HP_SCOPE} .dws-status", "Loaded preset fs_front")
     set_slider(page, "travel_mm", 20, HP_SCOPE)
     _wait_text(page, f"{HP_SCOPE} .dws-status", "travel 20 mm")
     _panel(page, HP_SCOPE, "Sensitivity")
+    _wait_text(page, f"{HP_SCOPE} .dws-tornado-note", "travel 20 mm")  # recomputed when opened
     _wait_bars(page, HP_SCOPE, BARS)
     bars = _bars(page, HP_SCOPE)
     assert all(b["w"] > 0 and b["h"] > 2 for b in bars), bars
@@ -342,11 +348,11 @@ def test_the_tornado_renders_and_a_click_selects_the_coordinate(app):
     assert "bump_steer_deg_per_mm" in note and "travel 20 mm" in note
     rows = dws_nb.sensitivity(dws_nb.load_preset("fs_front"), 20.0, 0.0).ranked("bump_steer_deg_per_mm", (), BARS)
     assert max(bars, key=lambda b: b["w"]) == bars[0]  # the largest effect first
-    select = page.locator(f"{HP_SCOPE} .dws-controls select").nth(1)  # the nudge editor's point
+    select = page.locator(f"{HP_SCOPE} .dws-nudge-point select")  # the nudge editor's point
     k = next(i for i, (p, _, _) in enumerate(rows) if p != select.input_value())
     point, axis, _ = rows[k]
     page.locator(f"{HP_SCOPE} .dws-tornado rect.bar").nth(k).click()
-    page.wait_for_function("([s, p]) => document.querySelectorAll(s + ' .dws-controls select')[1].value === p",
+    page.wait_for_function("([s, p]) => document.querySelector(s + ' .dws-nudge-point select').value === p",
                            arg=[HP_SCOPE, point], timeout=10_000)
     page.wait_for_selector(f"{HP_SCOPE} .dws-nudge-{axis}.dws-nudge-selected", timeout=10_000)
     assert page.locator(f"{HP_SCOPE} .dws-nudge-selected").count() == 1

@@ -466,7 +466,7 @@ def _widgets(root):
 
 def _click_bar(chart, i):
     """What bqplot's front end sends when bar ``i`` is clicked."""
-    chart.bars._handle_custom_msgs(chart.bars, {"event": "element_click", "data": {}, "index": i})
+    chart.bars._handle_custom_msgs(chart.bars, {"event": "element_click", "data": {"index": i, "x": "", "y": 0.0}})
 
 
 def test_the_tornado_follows_the_pose_only_while_shown_and_a_click_selects_the_coordinate(hp):

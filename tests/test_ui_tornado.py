@@ -10,7 +10,7 @@ from dws_nb.ui.tornado import BARS, PaperTornadoPanel, TornadoPanel
 
 def _click(chart, i):
     """What bqplot's front end sends when bar ``i`` is clicked."""
-    chart.bars._handle_custom_msgs(chart.bars, {"event": "element_click", "data": {}, "index": i})
+    chart.bars._handle_custom_msgs(chart.bars, {"event": "element_click", "data": {"index": i, "x": "", "y": 0.0}})
 
 
 @pytest.fixture

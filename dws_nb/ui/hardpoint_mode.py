@@ -105,8 +105,9 @@ class HardpointExplorer:
         self.rack = slider("rack_mm", "rack", 0.0, *RACK_RANGE_MM, 0.5, ".1f",
                            "tie_inner displacement along y from design, + = towards +y (left) (mm); design: 0", looks)
         self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
-        self.point = w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint",
-                                style={"description_width": "70px"}, layout=w.Layout(width="100%"))
+        self.point = tagged(w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint",
+                                       style={"description_width": "70px"}, layout=w.Layout(width="100%")),
+                            "dws-nudge-point")
         self.coords = [tagged(w.FloatText(description=c, step=1.0, layout=w.Layout(width="auto", flex="1 1 0",
                                                                                    min_width="90px"),
                                           style={"description_width": "14px"}), f"dws-nudge-{c}") for c in "xyz"]

@@ -229,9 +229,9 @@ class OptimisePanel:
             self._buttons(running=False)
             return
         self.result = r
-        self.status.value = status_html(_KIND[r.status], f"{r.status}: {r.message}")
         self.summary.value = f"<pre style='font-size:12px'>{html.escape(r.summary())}</pre>"
         self._buttons(running=False, result=r.design is not design)
+        self.status.value = status_html(_KIND[r.status], f"{r.status}: {r.message}")  # last: all is done
 
     def _progress(self, k: int, cost: float) -> None:
         self._history.append(cost)

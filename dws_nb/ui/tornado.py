@@ -71,7 +71,8 @@ class TornadoChart:
         self.value_axis.label = value_label
 
     def _click(self, _mark, event: dict) -> None:
-        i = event.get("index")
+        """bqplot's front end sends ``{"event": "element_click", "data": {"index": i, "x": ..., ...}}``."""
+        i = (event.get("data") or {}).get("index")
         if isinstance(i, int) and 0 <= i < len(self.labels):
             self._on_click(i)
 
