@@ -10,6 +10,8 @@ their targets, asserts nothing.
   readout) and -> canvas redrawn (the first WebGL draw call after the Enter key), p50/p95;
 - hardpoint tab: travel or rack -> outputs table updated and -> curves redrawn (both charts'
   SVG changed: the other chart is recomputed, this one's marker moves), p50/p95;
+- hardpoint tab with its Sensitivity panel shown: travel -> outputs table and -> tornado
+  redrawn (the chart is recomputed with every move while it is shown), p50/p95;
 - a drag of the beta slider (60 mouse moves): from the release to the last readout change,
   and whether the final state equals a fresh solve;
 - a random soak (keyboard steps on random sliders): whether the page answers after it and
@@ -29,7 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from app_harness import (browser, drag_slider, fresh_solve_mismatch, open_app, playwright_session,  # noqa: E402
                          random_key_moves, settle_ms, voila_server, wait_for_pool)
 
-TARGETS = {"paper_readout": 40, "paper_canvas": 50, "hp_table": 60, "hp_curves": 100, "drag_settle": 150, "cold": 2.0}
+TARGETS = {"paper_readout": 40, "paper_canvas": 50, "hp_table": 60, "hp_curves": 100, "drag_settle": 150, "cold": 2.0,
+           "hp_tornado": 100}
 #: Arm the probes: t0 at the Enter key; the time each watched element first changes after it.
 ARM = """
 (sels) => {
@@ -107,6 +110,12 @@ def main() -> None:
             hp = [step(page, HP, name, round(float(v), 1), watched, False)
                   for name, values in (("travel_mm", np.linspace(-40, 40, args.steps)),
                                        ("rack_mm", np.linspace(-20, 20, args.steps))) for v in values]
+            page.locator(f"{HP} .dws-panels .lm-TabBar-tabLabel", has_text="Sensitivity").first.click()
+            page.wait_for_timeout(1000)
+            shown = [f"{HP} .dws-readout", f"{HP} .dws-tornado"]
+            tornado = [step(page, HP, "travel_mm", round(float(v), 1), shown, False)
+                       for v in np.linspace(-30, 30, args.steps)]
+            page.locator(f"{HP} .dws-panels .lm-TabBar-tabLabel", has_text="Curves").first.click()
             page.locator(".lm-TabBar-tabLabel", has_text="Paper model").first.click()
             page.wait_for_timeout(500)
             drags = [drag(page) for _ in range(3)]
@@ -126,6 +135,9 @@ def main() -> None:
     print(_line("hardpoints: travel/rack -> table", [s[f"{HP} .dws-readout"] for s in hp], TARGETS["hp_table"]))
     print(_line("hardpoints: travel/rack -> curves", [max(s[f"{HP} .dws-curves-travel"], s[f"{HP} .dws-curves-rack"])
                                                       for s in hp], TARGETS["hp_curves"]))
+    print(_line("hardpoints, tornado shown: -> table", [s[f"{HP} .dws-readout"] for s in tornado], TARGETS["hp_table"]))
+    print(_line("hardpoints, tornado shown: -> tornado", [s[f"{HP} .dws-tornado"] for s in tornado],
+                TARGETS["hp_tornado"]))
     for k, (ms, ok) in enumerate(drags):
         print(f"drag {k + 1} (60 mouse moves): settles {ms:4.0f} ms after release (target <= "
               f"{TARGETS['drag_settle']} ms: {'meets' if ms <= TARGETS['drag_settle'] else 'MISSES'}), "
