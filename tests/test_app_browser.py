@@ -360,6 +360,11 @@ def test_the_tornado_renders_and_a_click_selects_the_coordinate(app):
     want = getattr(dws_nb.load_preset("fs_front"), point)["xyz".index(axis)]
     shown = float(page.locator(f"{HP_SCOPE} .dws-nudge-{axis} input").input_value())
     assert shown == pytest.approx(want)
+    page.mouse.move(5, 5)  # no tooltip over the chart
+    page.evaluate("() => { window.scrollTo(0, 0); for (const e of document.querySelectorAll('*')) "
+                  "if (e.scrollTop) e.scrollTop = 0; }")
+    page.wait_for_timeout(300)
+    page.screenshot(path=str(ARTIFACTS / "hardpoints_sensitivity_top_1280x800.png"))
     page.locator(f"{HP_SCOPE} .dws-tornado").first.scroll_into_view_if_needed()
     page.wait_for_timeout(300)
     page.screenshot(path=str(ARTIFACTS / "hardpoints_sensitivity_1280x800.png"))

@@ -506,7 +506,7 @@ def test_a_damper_point_bar_opens_it_in_the_editor_and_a_design_without_dampers_
     _click_bar(hp.tornado.chart, k)
     assert hp.point.value == point and hp.coords[0].value == getattr(hp.design, point)[0]
     hp.preset.value = "paper_baseline"  # no damper points: the editor falls back to the others
-    assert hp.point.value in D.POINT_NAMES and "OK" in hp.status.value
+    assert hp.point.value in D.POINT_NAMES and tuple(hp.point.options) == D.POINT_NAMES and "OK" in hp.status.value
     assert "motion_ratio" not in hp.tornado.output.options
 
 

@@ -45,8 +45,9 @@ CURVE_COLORS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"]
 RC_KEY, RC_COLOR = "roll_center_z_mm", "#444444"
 #: What the preset selector says after an upload.
 UPLOADED = "{name} (uploaded)"
-#: The note a design applied from the Optimise panel carries.
+#: The nudge editor's title (a tornado click appends what it selected).
 NUDGE_TITLE = "<b>Move a hardpoint (mm)</b>"
+#: The note a design applied from the Optimise panel carries.
 OPTIMISED = "Applied the optimised design (Optimise panel)."
 
 
@@ -234,11 +235,11 @@ class HardpointExplorer:
         """Show ``design`` (from a preset, an upload, an edit or a plugged-in panel)."""
         self.design = design
         self._version += 1
-        if self.point.value not in design.hardpoints:  # a damper point, and this design has none
+        if not set(self.point.options) <= set(design.hardpoints):  # damper points, and this design has none
             self.point.options = list(D.POINT_NAMES)
         self._fill_coords()
         self.optimiser.follow(design)
-        pose = solve(design, float(self.travel.value), float(self.rack.value))
+        pose = solve(design, *self.pose())
         if pose.ok:
             self.scene.fit(pose.points, self._tyre(pose), ground_z=float(solve(design).contact_patch[2]))
         self.update(note)

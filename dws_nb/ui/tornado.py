@@ -52,7 +52,7 @@ class TornadoChart:
         cat, val = bq.OrdinalScale(reverse=True), bq.LinearScale()
         col = bq.ColorScale(colors=[LOWERS, RAISES], min=-1.0, max=1.0)
         self.bars = bq.Bars(x=[], y=[], color=[], orientation="horizontal", padding=0.25,
-                            scales={"x": cat, "y": val, "color": col}, tooltip=bq.Tooltip(fields=["x", "y"]))
+                            scales={"x": cat, "y": val, "color": col}, tooltip=bq.Tooltip(fields=["x", "y"], formats=["", ".4g"], labels=["", "per +1"]))
         self.bars.on_element_click(self._click)
         self.value_axis = bq.Axis(scale=val, label=value_label, grid_lines="dashed")
         self.figure = bq.Figure(marks=[self.bars], axes=[bq.Axis(scale=cat, side="left"), self.value_axis],
