@@ -41,8 +41,8 @@ CSS = f"""
 .dws-readout table {{ border-collapse: collapse; }}
 .dws-readout td, .dws-readout th {{ padding: 1px 6px; }}
 .dws-readout th {{ text-align: left; border-bottom: 1px solid #bbb; }}
-.dws-focus {{ outline: 3px solid #f39c12 !important; outline-offset: 1px; background: #fff4dc; border-radius: 4px; }}
-.dws-nudge-selected input {{ outline: 3px solid #f39c12; background: #fff4dc; }}
+.dws-focus {{ box-shadow: 0 0 0 3px #f39c12 !important; background: #fff4dc !important; border-radius: 4px; }}
+.dws-nudge-selected input {{ box-shadow: 0 0 0 3px #f39c12 !important; background: #fff4dc !important; }}
 """
 
 
