@@ -566,11 +566,13 @@ def test_a_coordinate_far_away_is_refused_with_the_cores_reason(hp, y, why):
 # ---- paper tab: the sensitivity panel -------------------------------------------------------
 
 def test_the_paper_tornado_focuses_the_clicked_parameters_slider(app):
-    t = app.tornado
-    assert app.analysis.titles == ("Curves", "Sensitivity")
+    assert app.analysis.titles == ("Curves", "Sensitivity") and app.tornado is None  # built when opened
     app.sliders["beta"].value = -0.2
     assert app._sensitivity.stale
     app.analysis.selected_index = 1
+    t = app.tornado
+    assert app.analysis.children[1] is t.widget
+    app.sliders["beta"].value = -0.3  # shown: follows the sliders
     assert list(t.chart.bars.y) == [v for _, v in dws_nb.paper_sensitivity(app.params()).ranked("camber", 10)]
     t.quantity.value = "beta_cr"
     k = next(i for i, (n, _) in enumerate(t.rows) if paper.PARAMETER_BY_NAME[n].group not in ("motion", "upper arm"))

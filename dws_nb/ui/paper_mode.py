@@ -99,12 +99,12 @@ class PaperExplorer:
         self._solved: dict | None = None  # the parameters on screen
         self._curve_key: tuple | None = None
         self._picking = False
-        self.tornado = PaperTornadoPanel(self.params, self.focus_parameter)
+        self.tornado: PaperTornadoPanel | None = None  # built when its tab is first opened (a lighter page load)
         self.analysis = tagged(w.Tab(children=[w.VBox([w.HTML(legend_html(paper.UNKNOWNS, CURVE_COLORS,
                                                                           dashed_note=True)), self.figure]),
-                                               self.tornado.widget], titles=("Curves", "Sensitivity")),
+                                               w.HTML("Computing...")], titles=("Curves", "Sensitivity")),
                                "dws-panels")
-        self._sensitivity = WhenShown(self.analysis, 1, self.tornado.refresh)
+        self._sensitivity = WhenShown(self.analysis, 1, self._show_tornado)
 
         for s in self.sliders.values():
             s.observe(self._on_slider, names="value")
@@ -163,6 +163,13 @@ class PaperExplorer:
             if on:
                 self.reference.y = self.curves.y
             self.reference.visible = bool(on and self.curves.visible)
+
+    def _show_tornado(self) -> None:
+        if self.tornado is None:
+            self.tornado = PaperTornadoPanel(self.params, self.focus_parameter)  # computed as it is built
+            self.analysis.children = (self.analysis.children[0], self.tornado.widget)
+        else:
+            self.tornado.refresh()
 
     def focus_parameter(self, name: str) -> None:
         """Open ``name``'s section and outline its slider row (a tornado bar's click)."""
