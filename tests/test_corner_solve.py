@@ -402,3 +402,22 @@ def test_a_travel_beyond_a_fold_is_not_connected_and_the_message_says_where():
     assert at(fold).travel_mm == pytest.approx(limit, abs=1e-3)
     assert at(fold - 1e-3).travel_mm < limit and at(fold + 1e-3).travel_mm < limit  # a maximum
     assert S.solve(d, limit - 1e-3, 0.0).status == "ok"
+
+
+def test_issue9_reproducer_d0001_assembles_where_the_old_search_stopped_short():
+    """The paper_baseline preset with hardpoints moved by up to 30 mm (shared/repro/d0001):
+    the old travel search stopped at lower-arm angle 0.2073 rad and said "beyond travel
+    29.139 mm the tie-rod loop cannot close"; the pose exists (closed form at 0.21817 rad)."""
+    from pathlib import Path
+
+    d = dws_nb.load_design(Path(__file__).parent / "data" / "d0001_paper_baseline.json")
+    direct = S.solve_lca_angle(d, 0.21816538, 10.0)
+    assert direct.status == "ok" and float(direct.travel_mm) == pytest.approx(30.0, abs=1e-5)
+    pose = dws_nb.solve_corner(d, travel_mm=30.0, rack_mm=10.0)
+    assert pose.status == "ok", pose.message
+    assert pose.residual_mm <= 1e-6
+    assert float(pose.lca_angle_rad) == pytest.approx(0.21816538, abs=1e-6)
+    # every travel between the design and the reach's end at this rack assembles
+    t = np.linspace(0.0, 30.0, 61)
+    many = dws_nb.solve_corner(d, travel_mm=t, rack_mm=10.0)
+    assert np.all(many.status == "ok") and np.nanmax(many.residual_mm) <= 1e-6
