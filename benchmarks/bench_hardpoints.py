@@ -59,11 +59,12 @@ def main() -> None:
     t_sweep = median_s(lambda: dws_nb.sweep(d, travel), args.repeat)
     print(f"161-point travel sweep, all {len(keys)} outputs into the table (median of {args.repeat}): "
           f"{t_sweep * 1e3:6.2f} ms   (target <= 1 ms)")
-    fresh = iter([dataclasses.replace(d) for _ in range(2 * (args.repeat + 20))])
-    t_setup = median_s(lambda: CM.model(next(fresh)), args.repeat)
-    print(f"set-up of a new design, model(design) (median of {args.repeat}):          {t_setup * 1e3:6.2f} ms   "
-          "(target <= 1 ms)")
-    t_first = median_s(lambda: dws_nb.sweep(next(fresh), travel), args.repeat)
+    # a Design validates on construction, which prepares (and caches) its solver model: the
+    # set-up of a new design is the construction itself (what a hardpoint nudge in the app pays)
+    t_setup = median_s(lambda: dataclasses.replace(d), args.repeat)
+    print(f"set-up of a new design, construction with model(design) (median of {args.repeat}): "
+          f"{t_setup * 1e3:6.2f} ms   (target <= 1 ms)")
+    t_first = median_s(lambda: dws_nb.sweep(dataclasses.replace(d), travel), args.repeat)
     print(f"a new design's set-up and first 161-point sweep (median of {args.repeat}):  {t_first * 1e3:6.2f} ms")
     steer(d, args.repeat)
 
