@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import dws_nb
+from dws_nb import jsonfile
 from dws_nb.axle import model as AM
 from dws_nb.corner import design as D
 
@@ -164,6 +165,6 @@ def test_axle_files_are_read_like_design_files_fifo_directory_depth_bom(tmp_path
     with pytest.raises(ValueError, match="byte order mark"):
         dws_nb.load_axle(bom)
     big = tmp_path / "big.json"
-    big.write_text(" " * (D.MAX_DESIGN_BYTES + 1), encoding="utf-8")
+    big.write_text(" " * (jsonfile.MAX_DESIGN_BYTES + 1), encoding="utf-8")
     with pytest.raises(ValueError, match="at most"):
         dws_nb.load_axle(big)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import dws_nb
+from dws_nb import jsonfile
 from dws_nb import cli
 from dws_nb.corner import design as D
 from dws_nb.corner import metrics as M
@@ -170,9 +171,9 @@ def test_a_directory_is_refused(tmp_path, capsys):
 def test_a_file_over_the_size_limit_is_refused_unread(tmp_path, capsys):
     p = tmp_path / "big.json"
     with open(p, "wb") as f:
-        f.truncate(D.MAX_DESIGN_BYTES + 1)  # sparse: no need to write it
+        f.truncate(jsonfile.MAX_DESIGN_BYTES + 1)  # sparse: no need to write it
     err = _one_line_error(capsys, "metrics", "--design", str(p))
-    assert f"{D.MAX_DESIGN_BYTES + 1} bytes; a design file may have at most {D.MAX_DESIGN_BYTES}" in err
+    assert f"{jsonfile.MAX_DESIGN_BYTES + 1} bytes; a design file may have at most {jsonfile.MAX_DESIGN_BYTES}" in err
 
 
 def test_deep_nesting_and_wrong_corner_types_are_one_line(tmp_path, capsys):

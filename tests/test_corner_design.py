@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import dws_nb
+from dws_nb import jsonfile
 from dws_nb.corner import design as D
 from dws_nb.corner import from_paper as FP
 
@@ -356,8 +357,8 @@ def test_hostile_texts_are_one_clear_error(tmp_path, text, words):
 
 
 def test_oversize_text_is_refused_before_parsing():
-    with pytest.raises(ValueError, match=f"a design file may have at most {D.MAX_DESIGN_BYTES}"):
-        D.design_from_json(" " * (D.MAX_DESIGN_BYTES + 1))
+    with pytest.raises(ValueError, match=f"a design file may have at most {jsonfile.MAX_DESIGN_BYTES}"):
+        D.design_from_json(" " * (jsonfile.MAX_DESIGN_BYTES + 1))
     with pytest.raises(TypeError, match="the design text must be a str, got bytes"):
         D.design_from_json(b"{}")
 

@@ -37,6 +37,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..corner import design as D
+from ..jsonfile import parse_json_text, read_text_file
 from ..corner.design import Design, Vehicle
 from ..corner.metrics import design_metrics
 from ..corner.solve import solve
@@ -243,9 +244,9 @@ def axle_from_dict(data: Any, source: str = "axle", base: str | os.PathLike | No
 
 
 def axle_from_json(text: str, source: str = "axle", base: str | os.PathLike | None = None) -> Axle:
-    """Parse (with the design files' limits, :func:`dws_nb.corner.design.parse_json_text`)
+    """Parse (with the design files' limits, :func:`dws_nb.jsonfile.parse_json_text`)
     and validate an axle file's text."""
-    return axle_from_dict(D.parse_json_text(text, source, "axle file"), source=source, base=base)
+    return axle_from_dict(parse_json_text(text, source, "axle file"), source=source, base=base)
 
 
 def load_axle(path: str | os.PathLike) -> Axle:
@@ -253,7 +254,7 @@ def load_axle(path: str | os.PathLike) -> Axle:
     files it names are read relative to its folder.  ``ValueError`` names the key and the
     problem (``OSError`` if the file cannot be read)."""
     p = Path(path)
-    return axle_from_json(D.read_text_file(p, "axle"), source=str(p), base=p.parent)
+    return axle_from_json(read_text_file(p, "axle"), source=str(p), base=p.parent)
 
 
 def axle_to_dict(ax: Axle) -> dict:

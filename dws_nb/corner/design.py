@@ -22,8 +22,6 @@ import dataclasses
 from dataclasses import dataclass, field
 import json
 import os
-import re
-import stat
 import tempfile
 from functools import lru_cache
 from importlib import resources
@@ -35,6 +33,7 @@ from numpy.typing import NDArray
 
 from ..geometry import MAGNITUDE_REASON, MAX_MAGNITUDE, as_finite
 from ..geometry import short_repr as _short
+from ..jsonfile import pairs_no_duplicates, parse_json_text, read_text_file
 from .model import model
 
 Array = NDArray[np.float64]
@@ -99,15 +98,6 @@ MAX_COORDINATE_MM = 1e5
 #: suspension's reach (a car's wishbones, tie rod and damper lie within some 1 m of it).
 #: The app's hardpoint tab applies the same rule.
 MAX_HARDPOINT_DISTANCE_MM = 5000.0
-#: The largest design file read, and the largest design text parsed (characters): a
-#: design is about 1 kB; 1 MiB leaves room for long names and whitespace and bounds the
-#: time and memory a hostile file can take.
-MAX_DESIGN_BYTES = 1 << 20
-#: The deepest nesting of ``[`` and ``{`` a design text may have: a design nests three
-#: levels (object, hardpoints, [x, y, z]); deeper text is refused before it is parsed, so
-#: a hostile file cannot exhaust the parser's recursion.
-MAX_JSON_DEPTH = 8
-
 #: Shipped presets (``dws_nb/corner/presets/NAME.json``).
 PRESETS: tuple[str, ...] = ("paper_baseline", "fs_front", "car_sla_front")
 #: The travel and rack ranges (mm) each preset is checked to assemble over, everywhere
@@ -485,50 +475,10 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     return design
 
 
-def parse_json_text(text: str, source: str, what: str = "design file") -> Any:
-    """Parse the text of a design (or axle) file, with the limits checked before parsing:
-    at most :data:`MAX_DESIGN_BYTES` characters and :data:`MAX_JSON_DEPTH` levels of nesting;
-    no byte order mark, no duplicate key (NaN/Infinity literals parse as floats, which
-    the number checks then refuse naming their key).  ``ValueError`` starts with ``source``."""
-    if not isinstance(text, str):
-        raise TypeError(f"{source}: the {what.split()[0]} text must be a str, got {type(text).__name__}")
-    if len(text) > MAX_DESIGN_BYTES:
-        raise ValueError(f"{source}: {len(text)} characters; a {what} may have at most {MAX_DESIGN_BYTES} "
-                         "(dws_nb.corner.design.MAX_DESIGN_BYTES; a design is about 1 kB)")
-    if text.startswith("\ufeff"):
-        raise ValueError(f"{source}: starts with a byte order mark (U+FEFF); save the file as UTF-8 without BOM")
-    depth = _nesting_depth(text)
-    if depth > MAX_JSON_DEPTH:
-        raise ValueError(f"{source}: nested more than {MAX_JSON_DEPTH} levels deep ([ and {{); a design nests 3 "
-                         "(dws_nb.corner.design.MAX_JSON_DEPTH)")
-    try:
-        return json.loads(text, object_pairs_hook=_pairs_no_duplicates, parse_constant=float)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
-    except (ValueError, RecursionError) as exc:  # a duplicate key, an integer of over 4300 digits
-        raise ValueError(f"{source}: {exc}") from None
-
-
 def design_from_json(text: str, source: str = "design") -> Design:
-    """Parse (:func:`parse_json_text`) and validate a design file's text."""
+    """Parse (:func:`dws_nb.jsonfile.parse_json_text`: size, depth, BOM, duplicate keys) and validate a
+    design file's text."""
     return design_from_dict(parse_json_text(text, source), source=source)
-
-
-_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
-_JSON_BRACKET = re.compile(r"[\[\]{}]")
-
-
-def _nesting_depth(text: str) -> int:
-    """The deepest nesting of ``[``/``{`` outside strings, counted up to just past
-    :data:`MAX_JSON_DEPTH` (linear time, no recursion)."""
-    depth = deepest = 0
-    for m in _JSON_BRACKET.finditer(_JSON_STRING.sub('""', text)):
-        depth += 1 if m.group() in "[{" else -1
-        if depth > deepest:
-            deepest = depth
-            if deepest > MAX_JSON_DEPTH:
-                break
-    return deepest
 
 
 def design_to_dict(design: Design) -> dict:
@@ -563,61 +513,10 @@ def design_json(design: Design) -> str:
     return "\n".join(lines + ["}"]) + "\n"
 
 
-def _pairs_no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
-    out: dict[str, Any] = {}
-    for k, v in pairs:
-        if k in out:
-            raise ValueError(f"{k}: duplicate key")
-        out[k] = v
-    return out
-
-
-def read_text_file(path: str | os.PathLike, what: str = "design") -> str:
-    """The UTF-8 text of a regular file of at most :data:`MAX_DESIGN_BYTES`, else ``ValueError``.
-
-    A FIFO, a device or a directory is refused before it is opened (and the file is opened
-    non-blocking and checked again, so one swapped in meanwhile cannot block the reader).
-    """
-    p = Path(path)
-    data = _read_regular_file(p, MAX_DESIGN_BYTES, what)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-
-
 def load_design(path: str | os.PathLike) -> Design:
     """Read (:func:`read_text_file`), parse and validate a design file; raise ``ValueError``
     naming the key and the problem (``OSError`` if the file cannot be read)."""
     return design_from_json(read_text_file(path), source=str(Path(path)))
-
-
-def _file_kind(mode: int) -> str:
-    for test, kind in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-                       (stat.S_ISSOCK, "a socket")):
-        if test(mode):
-            return kind
-    return "not a regular file"
-
-
-def _read_regular_file(p: Path, max_bytes: int, what: str = "design") -> bytes:
-    """The bytes of the regular file ``p`` (at most ``max_bytes``), else ``ValueError``."""
-    def check(st: os.stat_result) -> None:
-        if not stat.S_ISREG(st.st_mode):
-            raise ValueError(f"{p}: is {_file_kind(st.st_mode)}, not a regular file; a {what} is read from a file")
-        if st.st_size > max_bytes:
-            raise ValueError(f"{p}: {st.st_size} bytes; a {what} file may have at most {max_bytes} "
-                             "(dws_nb.corner.design.MAX_DESIGN_BYTES; a design is about 1 kB)")
-
-    check(os.stat(p))
-    fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
-    with os.fdopen(fd, "rb") as f:
-        check(os.fstat(fd))
-        data = f.read(max_bytes + 1)
-    if len(data) > max_bytes:  # it grew while being read
-        raise ValueError(f"{p}: more than {max_bytes} bytes; a {what} file may have at most {max_bytes}")
-    return data
 
 
 #: Permissions of a newly saved design file (mkstemp's own are owner-only).
@@ -675,5 +574,5 @@ def preset_path(name: str):
 def load_preset(name: str) -> Design:
     """A shipped design by name (see :data:`PRESETS` and docs/PRESETS.md)."""
     f = preset_path(name)
-    data = json.loads(f.read_text(encoding="utf-8"), object_pairs_hook=_pairs_no_duplicates)
+    data = json.loads(f.read_text(encoding="utf-8"), object_pairs_hook=pairs_no_duplicates)
     return design_from_dict(data, source=f"preset {name}")
