@@ -106,11 +106,6 @@ class Dual:
         return self.v >= value(b)
 
 
-def _lift(x, like_d):
-    """A tangent array for ``x``: its own, or zeros shaped like ``like_d``."""
-    return x.d if type(x) is Dual else np.zeros(np.shape(like_d))
-
-
 class _DualOps:
     """``ops`` over Duals (and plain numbers/arrays mixed in), elementwise as numpy."""
 

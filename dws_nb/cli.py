@@ -180,11 +180,6 @@ def paper_sweep_blocks(beta: np.ndarray, params: dict[str, float]) -> Iterator[d
         yield cols
 
 
-def sweep_rows(beta: np.ndarray, params: dict[str, float]) -> list[dict]:
-    """One row object per beta, as ``dws-nb sweep --paper --format json`` prints them."""
-    return [row for cols in paper_sweep_blocks(beta, params) for row in _paper_rows(cols)]
-
-
 def _paper_rows(cols: dict[str, np.ndarray]) -> list[dict]:
     lists = {k: v.tolist() for k, v in cols.items()}
     rows = []

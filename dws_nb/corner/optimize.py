@@ -48,7 +48,6 @@ from .design import Design
 from .result import message_at
 from .sensitivity import AXES
 from .solve import solve
-from .sweep import json_number
 from .tangents import derivatives
 
 Array = NDArray[np.float64]
@@ -95,11 +94,6 @@ class Target:
     @property
     def size(self) -> int:
         return int(self.value.size)
-
-    def to_dict(self) -> dict:
-        one = lambda a: json_number(a) if a.ndim == 0 else [json_number(v) for v in a.reshape(-1)]  # noqa: E731
-        return {"output": self.output, "travel_mm": one(self.travel_mm), "rack_mm": one(self.rack_mm),
-                "value": one(self.value), "weight": self.weight, "tol": self.tol}
 
 
 class _Cancelled(Exception):
