@@ -31,7 +31,8 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry import MAGNITUDE_REASON, MAX_MAGNITUDE, as_finite
+from .. import _ops as V
+from ..geometry import MAGNITUDE_REASON, MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from ..geometry import short_repr as _short
 from ..jsonfile import pairs_no_duplicates, parse_json_text, read_text_file
 from .model import model
@@ -272,11 +273,12 @@ def _reach_errors(d: Design) -> list[str]:
     w = d.wheel_center
     if not isinstance(w, np.ndarray):  # already reported
         return []
+    w = w.tolist()
     errors = []
     for key in POINT_NAMES + DAMPER_POINT_NAMES:
         p = getattr(d, key)
         if isinstance(p, np.ndarray) and key != "wheel_center":
-            r = float(np.linalg.norm(p - w))
+            r = V.norm(V.SCALAR, V.sub(p.tolist(), w))
             if r > MAX_HARDPOINT_DISTANCE_MM:
                 errors.append(f"hardpoints.{key}: {r:.6g} mm from wheel_center; at most {MAX_HARDPOINT_DISTANCE_MM:g} "
                               f"mm is accepted ({_REACH_REASON})")
@@ -306,8 +308,34 @@ def _number(value: Any, key: str, errors: list[str], limit: float = MAX_COORDINA
         return None
 
 
+def _plain_point(value: Any) -> list[float] | None:
+    """``value``'s three coordinates when it is plainly a valid point (a float64 array
+    ``(3,)`` or a list or tuple of three Python floats or integers, each finite, within
+    :data:`MAX_COORDINATE_MM` and 0 or at least the number door's smallest magnitude), else
+    None: the number door then checks it and says what is wrong.  The common case (a
+    design edited or loaded from JSON) without a door call per coordinate."""
+    if isinstance(value, np.ndarray):
+        if value.dtype != np.float64 or value.shape != (3,):
+            return None
+        items = value.tolist()
+    elif isinstance(value, (list, tuple)) and len(value) == 3:
+        items = list(value)
+    else:
+        return None
+    for v in items:
+        if (type(v) is not float and type(v) is not int) or not -MAX_COORDINATE_MM <= v <= MAX_COORDINATE_MM \
+                or 0 < abs(v) < MIN_MAGNITUDE:
+            return None
+    return [float(v) for v in items]
+
+
 def _point(value: Any, key: str, errors: list[str]) -> Array | None:
     """``value`` as a read-only float array ``(3,)``, or None after recording why not."""
+    plain = _plain_point(value)
+    if plain is not None:
+        a = np.array(plain, dtype=np.float64)
+        a.setflags(write=False)
+        return a
     if isinstance(value, np.ndarray):
         items = list(value.reshape(-1)) if value.shape == (3,) else None
     elif isinstance(value, (list, tuple)):
@@ -328,18 +356,20 @@ def _point(value: Any, key: str, errors: list[str]) -> Array | None:
     return a
 
 
-def _line_distance(p: Array, a: Array, b: Array) -> float:
+def _line_distance(p: V.Vec, a: V.Vec, b: V.Vec) -> float:
     """Distance of ``p`` from the line through ``a`` and ``b`` (``a != b``)."""
-    k = (b - a) / np.linalg.norm(b - a)
-    d = p - a
-    return float(np.linalg.norm(d - np.dot(d, k) * k))
+    k = V.unit(V.SCALAR, V.sub(b, a))
+    q = V.sub(p, a)
+    return V.norm(V.SCALAR, V.axpy(-V.dot(q, k), k, q))
 
 
 def _geometry_errors(d: Design) -> list[str]:
-    """Degenerate geometry at the design position, each naming its key."""
+    """Degenerate geometry at the design position, each naming its key (in Python floats:
+    a few dozen operations on 3-vectors)."""
     hp = "hardpoints."
     errors: list[str] = []
-    dist = lambda a, b: float(np.linalg.norm(getattr(d, a) - getattr(d, b)))  # noqa: E731
+    P = {key: getattr(d, key).tolist() for key in POINT_NAMES + (DAMPER_POINT_NAMES if d.has_damper else ())}
+    dist = lambda a, b: V.norm(V.SCALAR, V.sub(P[a], P[b]))  # noqa: E731
     pairs = [
         ("uca_rear", "uca_front", "the upper arm's pivot axis is undefined (coincident pivots)"),
         ("lca_rear", "lca_front", "the lower arm's pivot axis is undefined (coincident pivots)"),
@@ -349,26 +379,24 @@ def _geometry_errors(d: Design) -> list[str]:
     ]
     if d.has_damper:
         pairs.append(("damper_outer", "damper_chassis", "the damper has zero length"))
-    bad = set()
     for a, b, why in pairs:
         if dist(a, b) < MIN_LENGTH_MM:
             errors.append(f"{hp}{a}: coincides with {b} ({dist(a, b):.3g} mm apart): {why}")
-            bad.update((a, b))
     if errors:
         return errors
     for arm in ("uca", "lca"):
-        front, rear, outer = (getattr(d, f"{arm}_{s}") for s in ("front", "rear", "outer"))
+        front, rear, outer = (P[f"{arm}_{s}"] for s in ("front", "rear", "outer"))
         r = _line_distance(outer, front, rear)
         if r < MIN_LENGTH_MM:
             which = "upper" if arm == "uca" else "lower"
             errors.append(f"{hp}{arm}_outer: lies on the {which} arm's pivot axis ({arm}_front-{arm}_rear, "
                           f"{r:.3g} mm away): the arm has zero length")
-    r_t = _line_distance(d.tie_outer, d.lca_outer, d.uca_outer)
+    r_t = _line_distance(P["tie_outer"], P["lca_outer"], P["uca_outer"])
     if r_t < MIN_LENGTH_MM:
         errors.append(f"{hp}tie_outer: lies on the steering axis lca_outer-uca_outer ({r_t:.3g} mm away): "
                       "the tie rod cannot hold the upright's rotation about it")
-    a = d.spindle_point - d.wheel_center
-    if abs(a[1]) < MIN_SINE * np.linalg.norm(a):
+    a = V.sub(P["spindle_point"], P["wheel_center"])
+    if abs(a[1]) < MIN_SINE * V.norm(V.SCALAR, a):
         errors.append(f"{hp}spindle_point: the spin axis wheel_center->spindle_point has no lateral (y) "
                       "component, so outboard is undefined")
     if d.wheel_center[1] * d.side <= 0.0:
@@ -378,22 +406,23 @@ def _geometry_errors(d: Design) -> list[str]:
     if errors:
         return errors
     # toggles at the design position: the assembly there would be ambiguous
-    k_u = (d.uca_rear - d.uca_front) / np.linalg.norm(d.uca_rear - d.uca_front)
-    t_u = np.cross(k_u, d.uca_outer - d.uca_front)
-    e = d.uca_outer - d.lca_outer
-    if abs(np.dot(t_u, e)) < MIN_SINE * np.linalg.norm(t_u) * np.linalg.norm(e):
+    norm = lambda v: V.norm(V.SCALAR, v)  # noqa: E731
+    k_u = V.unit(V.SCALAR, V.sub(P["uca_rear"], P["uca_front"]))
+    t_u = V.cross(k_u, V.sub(P["uca_outer"], P["uca_front"]))
+    e = V.sub(P["uca_outer"], P["lca_outer"])
+    if abs(V.dot(t_u, e)) < MIN_SINE * norm(t_u) * norm(e):
         errors.append(f"{hp}uca_outer: the upper arm is at a toggle at the design position (its outer joint moves "
                       "perpendicular to the upright lca_outer->uca_outer), so the assembly is ambiguous")
-    e_hat = e / np.linalg.norm(e)
-    q = d.tie_outer - d.lca_outer
-    t_t = np.cross(e_hat, q - np.dot(q, e_hat) * e_hat)
-    rod = d.tie_outer - d.tie_inner
-    if abs(np.dot(t_t, rod)) < MIN_SINE * np.linalg.norm(t_t) * np.linalg.norm(rod):
+    e_hat = V.unit(V.SCALAR, e)
+    q = V.sub(P["tie_outer"], P["lca_outer"])
+    t_t = V.cross(e_hat, V.axpy(-V.dot(q, e_hat), e_hat, q))
+    rod = V.sub(P["tie_outer"], P["tie_inner"])
+    if abs(V.dot(t_t, rod)) < MIN_SINE * norm(t_t) * norm(rod):
         errors.append(f"{hp}tie_inner: the tie rod is at a toggle at the design position (perpendicular to the "
                       "path of tie_outer about the steering axis), so the assembly is ambiguous")
-    k_l = (d.lca_rear - d.lca_front) / np.linalg.norm(d.lca_rear - d.lca_front)
-    t_l = np.cross(k_l, d.lca_outer - d.lca_front)
-    if abs(t_l[2]) < MIN_SINE * np.linalg.norm(t_l):
+    k_l = V.unit(V.SCALAR, V.sub(P["lca_rear"], P["lca_front"]))
+    t_l = V.cross(k_l, V.sub(P["lca_outer"], P["lca_front"]))
+    if abs(t_l[2]) < MIN_SINE * norm(t_l):
         errors.append(f"{hp}lca_outer: the lower arm's outer joint does not move vertically at the design position "
                       "(the arm is vertical), so wheel travel cannot drive it")
     return errors

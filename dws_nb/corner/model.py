@@ -115,63 +115,70 @@ def model(design: Design) -> _Model:
     return m
 
 
-def _circle(front, rear, outer):
-    k = (rear - front) / np.linalg.norm(rear - front)
-    c = front + np.dot(outer - front, k) * k
-    r = float(np.linalg.norm(outer - c))
-    e1 = (outer - c) / r
-    return c, e1, np.cross(k, e1), k, r
+def _circle(front: V.Vec, rear: V.Vec, outer: V.Vec):
+    """An arm's circle: centre, unit radial direction at the design, e2 = k x e1, unit axis k, radius."""
+    o = V.SCALAR
+    k = V.unit(o, V.sub(rear, front))
+    c = V.axpy(V.dot(V.sub(outer, front), k), k, front)
+    r = V.norm(o, V.sub(outer, c))
+    e1 = V.scale(1.0 / r, V.sub(outer, c))
+    return c, e1, V.cross(k, e1), k, r
 
 
 def _prepare(d: Design) -> _Model:
-    c_l, e1_l, e2_l, k_l, r_l = _circle(d.lca_front, d.lca_rear, d.lca_outer)
-    c_u, e1_u, e2_u, k_u, r_u = _circle(d.uca_front, d.uca_rear, d.uca_outer)
-    L0, U0, T0 = d.lca_outer, d.uca_outer, d.tie_outer
-    e0 = (U0 - L0) / np.linalg.norm(U0 - L0)
-    q = T0 - L0
-    t_ax = float(np.dot(q, e0))
-    qr = q - t_ax * e0
-    rho_t = float(np.linalg.norm(qr))
-    g0 = qr / rho_t
-    h0 = np.cross(e0, g0)
-    frame = np.array([e0, g0, h0])
-    local = {"W": _t(frame @ (d.wheel_center - L0)), "S": _t(frame @ (d.spindle_point - L0)),
-             "a": _t(frame @ d.spin_axis)}
+    """The model of ``d``, in Python floats (3-vectors as tuples: a few hundred operations)."""
+    o = V.SCALAR
+    P = {n: _t(getattr(d, n)) for n in ("uca_front", "uca_rear", "uca_outer", "lca_front", "lca_rear", "lca_outer",
+                                        "tie_inner", "tie_outer", "wheel_center", "spindle_point")}
+    c_l, e1_l, e2_l, k_l, r_l = _circle(P["lca_front"], P["lca_rear"], P["lca_outer"])
+    c_u, e1_u, e2_u, k_u, r_u = _circle(P["uca_front"], P["uca_rear"], P["uca_outer"])
+    L0, U0, T0 = P["lca_outer"], P["uca_outer"], P["tie_outer"]
+    e0 = V.unit(o, V.sub(U0, L0))
+    q = V.sub(T0, L0)
+    t_ax = V.dot(q, e0)
+    qr = V.axpy(-t_ax, e0, q)
+    rho_t = V.norm(o, qr)
+    g0 = V.scale(1.0 / rho_t, qr)
+    h0 = V.cross(e0, g0)
+    to_local = lambda v: (V.dot(e0, v), V.dot(g0, v), V.dot(h0, v))  # noqa: E731  the frame (e, g, h) at L
+    a0 = _t(d.spin_axis)
+    local = {"W": to_local(V.sub(P["wheel_center"], L0)), "S": to_local(V.sub(P["spindle_point"], L0)),
+             "a": to_local(a0)}
     # the design's roots: which side of each circle/sphere intersection it assembles on
-    p = (c_u - L0) - np.dot(c_u - L0, k_u) * k_u
-    s_u = float(np.dot(e1_u, np.cross(k_u, p / np.linalg.norm(p))))
-    dT = (L0 + t_ax * e0) - d.tie_inner
-    pT = dT - np.dot(dT, e0) * e0
-    s_t = float(np.dot(g0, np.cross(e0, pT / np.linalg.norm(pT))))
+    cL = V.sub(c_u, L0)
+    p = V.axpy(-V.dot(cL, k_u), k_u, cL)
+    s_u = V.dot(e1_u, V.cross(k_u, V.unit(o, p)))
+    dT = V.sub(V.axpy(t_ax, e0, L0), P["tie_inner"])
+    pT = V.axpy(-V.dot(dT, e0), e0, dT)
+    s_t = V.dot(g0, V.cross(e0, V.unit(o, pT)))
     if abs(s_u) < MIN_ROOT_SINE or abs(s_t) < MIN_ROOT_SINE:  # design.py rejects these first; kept as a guard
         raise ValueError("invalid design: a loop is at a toggle at the design position")
-    a0 = d.spin_axis
-    down = np.array([0.0, 0.0, -1.0]) + a0[2] * a0
-    C0 = d.wheel_center + d.loaded_radius * down / np.linalg.norm(down)
+    down = (a0[2] * a0[0], a0[2] * a0[1], a0[2] * a0[2] - 1.0)
+    C0 = V.axpy(d.loaded_radius, V.unit(o, down), P["wheel_center"])
     args = dict(design_ref=weakref.ref(d), side=float(d.side),
-                c_l=_t(c_l), e1_l=_t(e1_l), e2_l=_t(e2_l), k_l=_t(k_l), r_l=r_l,
-                c_u=_t(c_u), e1_u=_t(e1_u), e2_u=_t(e2_u), k_u=_t(k_u), r_u=r_u, s_u=math.copysign(1.0, s_u),
-                l_ul=float(np.linalg.norm(U0 - L0)), tie_inner=_t(d.tie_inner),
+                c_l=c_l, e1_l=e1_l, e2_l=e2_l, k_l=k_l, r_l=r_l,
+                c_u=c_u, e1_u=e1_u, e2_u=e2_u, k_u=k_u, r_u=r_u, s_u=math.copysign(1.0, s_u),
+                l_ul=V.norm(o, V.sub(U0, L0)), tie_inner=P["tie_inner"],
                 rack_gain=0.0 if d.is_rear else 1.0,
-                l_t=float(np.linalg.norm(T0 - d.tie_inner)), t_ax=t_ax, rho_t=rho_t, s_t=math.copysign(1.0, s_t),
+                l_t=V.norm(o, V.sub(T0, P["tie_inner"])), t_ax=t_ax, rho_t=rho_t, s_t=math.copysign(1.0, s_t),
                 local=local, damper=None, damper_chassis=None if not d.has_damper else _t(d.damper_chassis),
-                radius=d.loaded_radius, W0=_t(d.wheel_center), C0=_t(C0))
+                radius=d.loaded_radius, W0=P["wheel_center"], C0=C0)
     m = _Model(**args)
     rate = _kinematics(V.SCALAR, m, 0.0, 0.0)["vWz"]
     if abs(rate) < MIN_DESIGN_RATE * r_l:
         raise ValueError("invalid design: hardpoints.lca_outer: the wheel centre does not move vertically when the "
                          "lower arm turns at the design position, so travel cannot drive the linkage")
     if rate < 0.0:  # orient theta so that + is bump
-        e2_l, k_l = -e2_l, -k_l
-        args.update(e2_l=_t(e2_l), k_l=_t(k_l))
+        e2_l, k_l = V.scale(-1.0, e2_l), V.scale(-1.0, k_l)
+        args.update(e2_l=e2_l, k_l=k_l)
     if d.has_damper:
-        D0 = d.damper_outer
+        D0 = _t(d.damper_outer)
         if d.damper_outer_on == "upright":
-            args["damper"] = ("upright", _t(frame @ (D0 - L0)))
+            args["damper"] = ("upright", to_local(V.sub(D0, L0)))
         else:  # coordinates along (axis, e1, e2) of the arm's circle, e2 = axis x e1
             c, e1, e2, k = (c_l, e1_l, e2_l, k_l) if d.damper_outer_on == "lca" else (c_u, e1_u, e2_u, k_u)
-            args["damper"] = (d.damper_outer_on, (float(np.dot(D0 - c, k)), float(np.dot(D0 - c, e1)),
-                                                  float(np.dot(D0 - c, e2))))
+            Dc = V.sub(D0, c)
+            args["damper"] = (d.damper_outer_on, (V.dot(Dc, k), V.dot(Dc, e1), V.dot(Dc, e2)))
     m = _Model(**args)
     m = _Model(**args, upper=upper_run(m))
     r0 = reach_at(m, 0.0)
