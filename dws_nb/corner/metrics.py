@@ -330,8 +330,12 @@ def compute(pose: CornerPose) -> Metrics:
         values, flags = _values(V.ARRAY, m, pose._k, keys)
     shape = pose.shape
     code = np.asarray(pose.status_code)
-    values = {k: np.broadcast_to(np.asarray(v, dtype=np.float64), shape) for k, v in values.items()}
     flags = np.broadcast_to(np.asarray(flags, dtype=np.int64), shape)
+    if not code.any():  # every element ok (the common sweep): the values as they are, where in shape
+        values = {k: v if type(v) is np.ndarray and v.shape == shape and v.dtype == np.float64 else
+                  np.array(np.broadcast_to(np.asarray(v, dtype=np.float64), shape)) for k, v in values.items()}
+        return Metrics(values, flags, code)
+    values = {k: np.broadcast_to(np.asarray(v, dtype=np.float64), shape) for k, v in values.items()}
     ok = code != STATUS_INFEASIBLE
     flags = np.where(ok, flags | np.where(code == STATUS_SINGULAR, R_RATES, 0), 0)
     values = {k: np.where(ok, v, np.nan) for k, v in values.items()}

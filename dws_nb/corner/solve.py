@@ -199,13 +199,14 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     if n == 0:
         return _info_out(np.zeros(0, np.int8), *(np.zeros(0),) * 3) | {"theta": np.zeros(0), "theta_met": np.zeros(0),
                                                                           "converged": np.zeros(0, bool)}, None
-    if rack[0] == rack.min() == rack.max():  # one rack (a travel sweep): no sort
-        uniq, inv = rack[:1], np.zeros(n, np.intp)
+    one = rack[0] == rack.min() == rack.max()  # one rack (a travel sweep): its row, per element by broadcasting
+    if one:
+        R = reach_at(m, float(rack[0]))
     else:
         uniq, inv = np.unique(rack, return_inverse=True)
-    Rr = reach(m, uniq)
-    R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
-                                       "empty", "empty_kind", "gap0")}
+        Rr = reach(m, uniq)
+        R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
+                                           "empty", "empty_kind", "gap0")}
     out, fail, reach_t, limit = _out_of_reach(o, travel, R)
     info = {"theta": np.full(n, np.nan), "theta_met": np.full(n, np.nan), "converged": np.zeros(n, bool),
             "fail": np.where(out, fail, _NONE).astype(np.int8), "reach": np.where(out, reach_t, np.nan),
@@ -213,11 +214,15 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     idx = np.flatnonzero(~out)
     if not idx.size:
         return info, None
-    KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
-    row, t, r = inv[idx], travel[idx], rack[idx]
-    if uniq.size == 1:
-        lo = np.searchsorted(KT[0], t, side="right") - 1
+    t, r = travel[idx], rack[idx]
+    if one:
+        KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
+        c = np.clip(np.searchsorted(KT, t, side="right") - 1, 0, KT.size - 2)
+        at = lambda K, j: K[j]  # noqa: E731
+        R_in = R
     else:
+        KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
+        row = inv[idx]
         lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
         while True:  # per element, the sample cell of its target: KT[lo] <= t < KT[hi]
             wide = hi - lo > 1
@@ -226,11 +231,12 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
             mid = (lo + hi) // 2
             go = KT[row, mid] <= t
             lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
-    c = np.clip(lo, 0, KT.shape[1] - 2)
-    a, b = KTh[row, c], KTh[row, c + 1]
-    x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
-    ends = _ends(o, {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo",
-                                                  "travel_hi")}, a, b, m.W0[2])
+        c = np.clip(lo, 0, KT.shape[1] - 2)
+        at = lambda K, j: K[row, j]  # noqa: E731
+        R_in = {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo", "travel_hi")}
+    a, b = at(KTh, c), at(KTh, c + 1)
+    x = _guess(o, t, at(KT, c), at(KT, c + 1), a, b, at(KS, c), at(KS, c + 1))
+    ends = _ends(o, R_in, a, b, m.W0[2])
     return info, _iterate(m, info, idx, t, r, x, a, b, ends, steps)
 
 
