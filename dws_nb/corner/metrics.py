@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import weakref
 from typing import Iterator, Mapping
 
 import numpy as np
@@ -113,12 +114,22 @@ REASONS: Mapping[int, tuple[str, tuple[str, ...]]] = {
 _DEG = 180.0 / math.pi
 
 
+_KEYS: "weakref.WeakKeyDictionary[Design, tuple[str, ...]]" = weakref.WeakKeyDictionary()
+
+
 def output_keys(design: Design) -> tuple[str, ...]:
     """The output keys ``design`` has data for, in CONVENTIONS order: anti-dive (front
     corners) needs the vehicle's wheelbase, cg_height and front_brake_fraction; anti-lift
     (rear corners) the same; anti-squat (rear corners) wheelbase, cg_height and
     rear_drive_fraction; the damper keys a damper; the wheel rate a damper and a spring
-    rate.  The others are always present."""
+    rate.  The others are always present.  (Cached per design: a design is a value.)"""
+    keys = _KEYS.get(design)
+    if keys is None:
+        keys = _KEYS[design] = _output_keys(design)
+    return keys
+
+
+def _output_keys(design: Design) -> tuple[str, ...]:
     keys = []
     veh, rear = design.vehicle, design.is_rear
     for k in OUTPUT_KEYS:

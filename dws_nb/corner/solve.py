@@ -61,7 +61,7 @@ from .model import (
 from .reach import reach, reach_at
 from .result import CornerPose
 
-__all__ = ["solve", "solve_lca_angle"]
+__all__ = ["solve", "solve_lca_angle", "solve_flat"]
 
 Array = NDArray[np.float64]
 
@@ -338,9 +338,16 @@ def solve(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) 
         return _solve_scalar(m, float(t), float(r))
     tf = np.ascontiguousarray(np.broadcast_to(t, shape), dtype=np.float64).reshape(-1)
     rf = np.ascontiguousarray(np.broadcast_to(r, shape), dtype=np.float64).reshape(-1)
+    return solve_flat(m, tf, rf, shape)
+
+
+def solve_flat(m: _Model, travel: Array, rack: Array, shape: tuple | None = None) -> CornerPose:
+    """:func:`solve` on inputs already checked: the prepared model, ``travel`` and ``rack``
+    contiguous float64 1-D arrays of one size (finite, as :func:`inputs` gives them), the
+    result in ``shape`` (default: theirs)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        parts = [_solve_array(m, tf[s], rf[s]) for s in _blocks(tf.size)]
-    return _join(m, parts, tf, rf, shape)
+        parts = [_solve_array(m, travel[s], rack[s]) for s in _blocks(travel.size)]
+    return _join(m, parts, travel, rack, travel.shape if shape is None else shape)
 
 
 def solve_lca_angle(design: Design, lca_angle_rad: ArrayLike, rack_mm: ArrayLike = 0.0) -> CornerPose:

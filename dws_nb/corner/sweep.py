@@ -23,9 +23,9 @@ from . import metrics as M
 from .._status import STATUS_NAMES, STATUS_OK
 from ..geometry import MAX_ELEMENTS, as_finite
 from .design import Design
-from .model import CHUNK
+from .model import CHUNK, model
 from .result import message_at
-from .solve import inputs, solve
+from .solve import inputs, solve_flat
 
 Array = NDArray[np.float64]
 
@@ -198,20 +198,26 @@ def sweep(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0, 
         tf = np.broadcast_to(t, shape).reshape(-1).copy()
         rf = np.broadcast_to(r, shape).reshape(-1).copy()
     keys = M.output_keys(design)
+    m = model(design)
     n = tf.size
+    one = 0 < n <= BLOCK  # one block: its outputs are the columns (no copy)
     cols: dict[str, np.ndarray] = {"travel_mm": tf, "rack_mm": rf, "status": np.empty(n, dtype="<U10")}
-    for k in keys:
-        cols[k] = np.empty(n)
+    if not one:
+        for k in keys:
+            cols[k] = np.empty(n)
     pts = {}
     blocks = []
     reasons: dict[str, str] = {}
     for lo in range(0, n, BLOCK):
         sl = slice(lo, min(lo + BLOCK, n))
-        pose = solve(design, tf[sl], rf[sl])
+        pose = solve_flat(m, tf[sl], rf[sl])
         met = M.compute(pose)
         cols["status"][sl] = STATUS_NAMES[pose.status_code]
         for k in keys:
-            cols[k][sl] = met[k]
+            if one:
+                cols[k] = met[k]
+            else:
+                cols[k][sl] = met[k]
         if include_points:
             for name, p in pose.points.items():
                 for j, c in enumerate("xyz"):
