@@ -115,13 +115,22 @@ def model(design: Design) -> _Model:
     return m
 
 
+def _over(v: V.Vec, n: float) -> V.Vec:
+    """``v / n`` component by component (exact where ``v`` lies along an axis: a unit
+    vector along x stays (1, 0, 0), so a pivot moved along its own axis changes nothing)."""
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+def _direction(v: V.Vec) -> V.Vec:
+    return _over(v, V.norm(V.SCALAR, v))
+
+
 def _circle(front: V.Vec, rear: V.Vec, outer: V.Vec):
     """An arm's circle: centre, unit radial direction at the design, e2 = k x e1, unit axis k, radius."""
-    o = V.SCALAR
-    k = V.unit(o, V.sub(rear, front))
+    k = _direction(V.sub(rear, front))
     c = V.axpy(V.dot(V.sub(outer, front), k), k, front)
-    r = V.norm(o, V.sub(outer, c))
-    e1 = V.scale(1.0 / r, V.sub(outer, c))
+    r = V.norm(V.SCALAR, V.sub(outer, c))
+    e1 = _over(V.sub(outer, c), r)
     return c, e1, V.cross(k, e1), k, r
 
 
@@ -133,12 +142,12 @@ def _prepare(d: Design) -> _Model:
     c_l, e1_l, e2_l, k_l, r_l = _circle(P["lca_front"], P["lca_rear"], P["lca_outer"])
     c_u, e1_u, e2_u, k_u, r_u = _circle(P["uca_front"], P["uca_rear"], P["uca_outer"])
     L0, U0, T0 = P["lca_outer"], P["uca_outer"], P["tie_outer"]
-    e0 = V.unit(o, V.sub(U0, L0))
+    e0 = _direction(V.sub(U0, L0))
     q = V.sub(T0, L0)
     t_ax = V.dot(q, e0)
     qr = V.axpy(-t_ax, e0, q)
     rho_t = V.norm(o, qr)
-    g0 = V.scale(1.0 / rho_t, qr)
+    g0 = _over(qr, rho_t)
     h0 = V.cross(e0, g0)
     to_local = lambda v: (V.dot(e0, v), V.dot(g0, v), V.dot(h0, v))  # noqa: E731  the frame (e, g, h) at L
     a0 = _t(d.spin_axis)
@@ -147,14 +156,14 @@ def _prepare(d: Design) -> _Model:
     # the design's roots: which side of each circle/sphere intersection it assembles on
     cL = V.sub(c_u, L0)
     p = V.axpy(-V.dot(cL, k_u), k_u, cL)
-    s_u = V.dot(e1_u, V.cross(k_u, V.unit(o, p)))
+    s_u = V.dot(e1_u, V.cross(k_u, _direction(p)))
     dT = V.sub(V.axpy(t_ax, e0, L0), P["tie_inner"])
     pT = V.axpy(-V.dot(dT, e0), e0, dT)
-    s_t = V.dot(g0, V.cross(e0, V.unit(o, pT)))
+    s_t = V.dot(g0, V.cross(e0, _direction(pT)))
     if abs(s_u) < MIN_ROOT_SINE or abs(s_t) < MIN_ROOT_SINE:  # design.py rejects these first; kept as a guard
         raise ValueError("invalid design: a loop is at a toggle at the design position")
     down = (a0[2] * a0[0], a0[2] * a0[1], a0[2] * a0[2] - 1.0)
-    C0 = V.axpy(d.loaded_radius, V.unit(o, down), P["wheel_center"])
+    C0 = V.axpy(d.loaded_radius, _direction(down), P["wheel_center"])
     args = dict(design_ref=weakref.ref(d), side=float(d.side),
                 c_l=c_l, e1_l=e1_l, e2_l=e2_l, k_l=k_l, r_l=r_l,
                 c_u=c_u, e1_u=e1_u, e2_u=e2_u, k_u=k_u, r_u=r_u, s_u=math.copysign(1.0, s_u),
