@@ -61,25 +61,42 @@ def _upper(o, m: _Model, theta):
     return u_l, L, vL, u, gap_u, margin_u
 
 
-def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
-    """The pose at lower-arm angle ``theta`` (rad, 0 = design, + = bump) and ``rack`` (mm),
-    with velocities per unit rate of ``theta``; ``full`` adds the other points and the
-    rates per mm of travel."""
+def _upper_pose(o, m: _Model, theta) -> dict:
+    """The part of the pose at lower-arm angle ``theta`` that does not depend on the rack:
+    the upper loop (:func:`_upper`), the upright's axis L-U (``U``, ``dUL``, its length
+    ``l_ul`` and unit direction ``e``), the upper arm's rate ``phid`` and the upright's
+    angular velocity about axes normal to L-U, ``w_perp``, per unit rate of theta."""
     u_l, L, vL, u, gap_u, margin_u = _upper(o, m, theta)
     U = V.axpy(m.r_u, u, m.c_u)
     dUL = V.sub(U, L)
     l_ul = V.norm(o, dUL)
     e = V.scale(o.div(1.0, l_ul, 0.0), dUL)
-    I = (m.tie_inner[0], m.tie_inner[1] + rack * m.rack_gain, m.tie_inner[2])
-    c_t = V.axpy(m.t_ax, e, L)
-    g, gap_t, margin_t = _circle_sphere(o, c_t, e, m.rho_t, I, m.l_t, m.s_t)
-    h = V.cross(e, g)
-    T = V.axpy(m.rho_t, g, c_t)
     # velocities per unit d theta
     tU = V.scale(m.r_u, V.cross(m.k_u, u))  # dU / d phi
     phid = o.div(V.dot(vL, dUL), V.dot(tU, dUL), math.nan)
     vU = V.scale(phid, tU)
     w_perp = V.scale(o.div(1.0, l_ul * l_ul, 0.0), V.cross(dUL, V.sub(vU, vL)))
+    return {"u_l": u_l, "L": L, "vL": vL, "u": u, "gap_u": gap_u, "margin_u": margin_u, "U": U, "e": e,
+            "phid": phid, "w_perp": w_perp}
+
+
+def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
+    """The pose at lower-arm angle ``theta`` (rad, 0 = design, + = bump) and ``rack`` (mm),
+    with velocities per unit rate of ``theta``; ``full`` adds the other points and the
+    rates per mm of travel."""
+    return _pose(o, m, _upper_pose(o, m, theta), rack, full)
+
+
+def _pose(o, m: _Model, up: dict, rack, full: bool = False) -> dict:
+    """:func:`_kinematics` from the rack-independent part ``up`` (:func:`_upper_pose`); its
+    arrays and ``rack`` broadcast together (one upper loop for many racks)."""
+    L, vL, u, U, e, phid, w_perp = (up[n] for n in ("L", "vL", "u", "U", "e", "phid", "w_perp"))
+    gap_u = up["gap_u"]
+    I = (m.tie_inner[0], m.tie_inner[1] + rack * m.rack_gain, m.tie_inner[2])
+    c_t = V.axpy(m.t_ax, e, L)
+    g, gap_t, margin_t = _circle_sphere(o, c_t, e, m.rho_t, I, m.l_t, m.s_t)
+    h = V.cross(e, g)
+    T = V.axpy(m.rho_t, g, c_t)
     TL = V.sub(T, L)
     TI = V.sub(T, I)
     lam = -o.div(V.dot(V.add(vL, V.cross(w_perp, TL)), TI), m.rho_t * V.dot(h, TI), math.nan)
@@ -91,7 +108,7 @@ def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
     vWz = vL[2] + w[0] * WL[1] - w[1] * WL[0]
     feasible = o.and_(gap_u <= CLOSE_TOL_MM, gap_t <= CLOSE_TOL_MM)
     out = {"L": L, "U": U, "T": T, "W": W, "I": I, "vWz": vWz, "feasible": feasible, "gap_u": gap_u,
-           "gap_t": gap_t, "margin_u": margin_u, "margin_t": margin_t}
+           "gap_t": gap_t, "margin_u": up["margin_u"], "margin_t": margin_t}
     if not full:
         return out
     sl = m.local["S"]
@@ -102,6 +119,7 @@ def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
     dn = V.unit(o, (a[2] * a[0], a[2] * a[1], a[2] * a[2] - 1.0))
     C = V.axpy(m.radius, dn, W)
     per_mm = o.div(1.0, vWz, math.nan)
+    u_l = up["u_l"]
     out.update(S=S, a=a, C=C, u=u, u_l=u_l, w=V.scale(per_mm, w), vL=V.scale(per_mm, vL),
                theta_rate=per_mm, phi_rate=phid * per_mm)
     # the upper arm's angle from the design: u = cos(phi) e1_u + sin(phi) e2_u
