@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _ops as V
-from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _upper
+from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _upper, _upper_pose
 
 if TYPE_CHECKING:
     from .model import _Model
@@ -91,8 +91,11 @@ DIP_STEPS = 12
 SCALAR_BELOW = 12
 #: Reaches cached per design (racks); the cache is emptied when full.
 CACHE_RACKS = 4096
-#: Racks whose reaches are sampled in one vectorised block.
-RACK_BLOCK = 128
+#: Racks whose reaches are found in one vectorised block...
+RACK_BLOCK = 1024
+#: ... their samples evaluated in blocks of at most this many poses (cache-sized: see
+#: dws_nb.corner.model.CHUNK).
+SAMPLE_BLOCK = 16384
 
 
 #: (internal) the end lies somewhere inside a cell: sample it again.
@@ -248,7 +251,39 @@ def _dip_candidates(f: Array, first) -> Array:
     return out
 
 
-def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0) -> dict:
+def _xi(n: int) -> Array:
+    """The samples of an arc in ``n`` cells (``xi`` = 0 .. 1), then one just inside its end."""
+    return np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
+
+
+def _side_samples(m: _Model, racks: Array) -> tuple[Array, ...]:
+    """The samples of both sides' arcs (0 -> E_hi, then 0 -> E_lo, :data:`SIDE_CELLS`
+    cells) at each of ``racks``, as rows ``2 x racks``: angles, tie-rod margins, travel rates,
+    upper gaps and travels.  The sides' angles are the same at every rack, and so is their
+    upper loop (:func:`~dws_nb.corner.kinematics._upper_pose`): it is prepared once per
+    design and broadcast over the racks, in cache-sized blocks of racks."""
+    up = m.samples.get("sides")
+    if up is None:
+        e_lo, e_hi = m.upper[:2]
+        th = _theta(0.0, np.array([[e_hi], [e_lo]]), _xi(SIDE_CELLS)[None, :])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pose = _upper_pose(V.ARRAY, m, th[:, None, :])  # (side, 1, sample): broadcast over racks
+        up = m.samples["sides"] = (th, pose)
+    th, pose = up
+    nr, ns = racks.size, th.shape[1]
+    step = max(1, SAMPLE_BLOCK // (2 * ns))
+    mt, vz, tr = (np.empty((2, nr, ns)) for _ in range(3))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for lo in range(0, nr, step):
+            sl = slice(lo, min(lo + step, nr))
+            k = _pose(V.ARRAY, m, pose, racks[None, sl, None])
+            mt[:, sl], vz[:, sl], tr[:, sl] = k["margin_t"], k["vWz"], k["W"][2] - m.W0[2]
+    gu = np.broadcast_to(pose["gap_u"], (2, nr, ns)).reshape(2 * nr, ns)
+    return (np.repeat(th, nr, axis=0), mt.reshape(2 * nr, ns), vz.reshape(2 * nr, ns), gu, tr.reshape(2 * nr, ns))
+
+
+def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0,
+         sides: bool = False) -> dict:
     """Per row, where travel stops driving the linkage outwards on the arc ``A -> E``
     (``A`` assembles with the travel rising; at ``E`` the reach ends by ``kind_E`` if not
     before), from ``n + 1`` samples: the end's angle and kind, and the samples (angles,
@@ -257,15 +292,19 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     A sample fails where a loop does not close, the travel rate is not positive, or the
     travel did not rise from the previous sample (then something lies inside that cell: it
     is sampled again, at most :data:`MAX_DEPTH` times deeper; if still nothing is found,
-    the reach ends, conservatively, at the cell's start)."""
+    the reach ends, conservatively, at the cell's start).  ``sides``: the rows are both
+    sides' arcs at each rack (:func:`_side_samples`, ``n`` = :data:`SIDE_CELLS`)."""
     nr = racks.size
-    xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
-    th = _theta(A[:, None], E[:, None], xi[None, :])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
+    xi = _xi(n)
+    if sides:
+        th, mt, vz, gu, tr = _side_samples(m, racks[:nr // 2])
+    else:
+        th = _theta(A[:, None], E[:, None], xi[None, :])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
+        mt, vz, gu = (np.reshape(k[key], th.shape) for key in ("margin_t", "vWz", "gap_u"))
+        tr = np.reshape(k["W"][2], th.shape) - m.W0[2]
     shape = th.shape
-    mt, vz, gu = (np.reshape(k[key], shape) for key in ("margin_t", "vWz", "gap_u"))
-    tr = np.reshape(k["W"][2], shape) - m.W0[2]
     fv = vz * (2.0 * np.abs(E - A)[:, None] * (1.0 - xi[None, :]))
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
@@ -356,7 +395,7 @@ def _sides(m: _Model, racks: Array) -> dict:
     nr = racks.size
     racks2 = np.concatenate([racks, racks])
     E = np.repeat([e_hi, e_lo], nr)
-    arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n)
+    arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n, sides=True)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
     tr_end, vz_end = _travel_rate(m, th_end, racks2)
     slope_end = np.where(kind == _HALF_TURN, 1.0 / vz_end, np.where(kind == _EXTREMUM, np.nan, 0.0))
