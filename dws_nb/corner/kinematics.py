@@ -61,16 +61,38 @@ def _upper(o, m: _Model, theta):
     return u_l, L, vL, u, gap_u, margin_u
 
 
+def _axis(o, m: _Model, L, u):
+    """The upright's axis L-U from the upper loop's ``u``: U, U - L, its length and unit direction."""
+    U = V.axpy(m.r_u, u, m.c_u)
+    dUL = V.sub(U, L)
+    l_ul = V.norm(o, dUL)
+    return U, dUL, l_ul, V.scale(o.div(1.0, l_ul, 0.0), dUL)
+
+
+def _tie_loop(o, m: _Model, L, e, rack):
+    """The tie-rod loop about the upright's axis (``L``, unit ``e``) at ``rack``: the tie
+    rod's inner joint I, the centre of tie_outer's circle about the axis, and its unit radial
+    direction g, gap and margin (mm) as :func:`_circle_sphere` gives them."""
+    I = (m.tie_inner[0], m.tie_inner[1] + rack * m.rack_gain, m.tie_inner[2])
+    c_t = V.axpy(m.t_ax, e, L)
+    g, gap_t, margin_t = _circle_sphere(o, c_t, e, m.rho_t, I, m.l_t, m.s_t)
+    return I, c_t, g, gap_t, margin_t
+
+
+def _tie_margin(o, m: _Model, theta, rack):
+    """The tie-rod loop's margin to a toggle (mm) at lower-arm angle ``theta`` and ``rack``,
+    without the velocities (the reach's roots of that margin)."""
+    _, L, _, u, _, _ = _upper(o, m, theta)
+    return _tie_loop(o, m, L, _axis(o, m, L, u)[3], rack)[4]
+
+
 def _upper_pose(o, m: _Model, theta) -> dict:
     """The part of the pose at lower-arm angle ``theta`` that does not depend on the rack:
     the upper loop (:func:`_upper`), the upright's axis L-U (``U``, ``dUL``, its length
     ``l_ul`` and unit direction ``e``), the upper arm's rate ``phid`` and the upright's
     angular velocity about axes normal to L-U, ``w_perp``, per unit rate of theta."""
     u_l, L, vL, u, gap_u, margin_u = _upper(o, m, theta)
-    U = V.axpy(m.r_u, u, m.c_u)
-    dUL = V.sub(U, L)
-    l_ul = V.norm(o, dUL)
-    e = V.scale(o.div(1.0, l_ul, 0.0), dUL)
+    U, dUL, l_ul, e = _axis(o, m, L, u)
     # velocities per unit d theta
     tU = V.scale(m.r_u, V.cross(m.k_u, u))  # dU / d phi
     phid = o.div(V.dot(vL, dUL), V.dot(tU, dUL), math.nan)
@@ -92,9 +114,7 @@ def _pose(o, m: _Model, up: dict, rack, full: bool = False) -> dict:
     arrays and ``rack`` broadcast together (one upper loop for many racks)."""
     L, vL, u, U, e, phid, w_perp = (up[n] for n in ("L", "vL", "u", "U", "e", "phid", "w_perp"))
     gap_u = up["gap_u"]
-    I = (m.tie_inner[0], m.tie_inner[1] + rack * m.rack_gain, m.tie_inner[2])
-    c_t = V.axpy(m.t_ax, e, L)
-    g, gap_t, margin_t = _circle_sphere(o, c_t, e, m.rho_t, I, m.l_t, m.s_t)
+    I, c_t, g, gap_t, margin_t = _tie_loop(o, m, L, e, rack)
     h = V.cross(e, g)
     T = V.axpy(m.rho_t, g, c_t)
     TL = V.sub(T, L)

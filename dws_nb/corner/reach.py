@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _ops as V
-from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _upper, _upper_pose
+from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _tie_margin, _upper, _upper_pose
 
 if TYPE_CHECKING:
     from .model import _Model
@@ -114,10 +114,9 @@ def _condition(o, m: _Model, kind: int, A, E, rack, xi):
     th = _theta(A, E, xi)
     if kind == _UPPER:
         return _upper(o, m, th)[5]
-    k = _kinematics(o, m, th, rack)
     if kind == _TIE:
-        return k["margin_t"]
-    return k["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
+        return _tie_margin(o, m, th, rack)
+    return _kinematics(o, m, th, rack)["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
 
 
 def _batch(m: _Model, kind: int, A: Array, E: Array, rack: Array, step, *args: Array):
