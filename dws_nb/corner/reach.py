@@ -41,6 +41,7 @@ many racks are computed at once, vectorised.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -48,7 +49,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _ops as V
-from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _tie_margin, _upper, _upper_pose
+from .kinematics import (
+    CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _tie_margin, _upper, _upper_pose,
+)
 
 if TYPE_CHECKING:
     from .model import _Model
@@ -203,17 +206,30 @@ def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
     return found, x
 
 
-def upper_run(m: _Model) -> tuple[float, float, int, int]:
-    """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
-    each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
+@functools.lru_cache(maxsize=None)
+def _upper_grid() -> tuple[Array, tuple]:
+    """The upper loop's samples (:data:`UPPER_CELLS` cells over +-:data:`MAX_LCA_ANGLE_RAD`,
+    the design angle 0 among them), and per side outwards from 0: its end, the samples'
+    columns and their ``xi`` on the arc 0 -> end (read-only arrays, the same for every design)."""
     th = np.linspace(-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD, UPPER_CELLS + 1)
     i0 = UPPER_CELLS // 2
     th[i0] = 0.0
+    sides = []
+    for E, cols in ((MAX_LCA_ANGLE_RAD, np.arange(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, np.arange(i0, -1, -1))):
+        xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / E, 0.0, 1.0))  # the side's xi of each sample
+        sides.append((E, cols, xi))
+    for a in [th] + [a for _, c, x in sides for a in (c, x)]:
+        a.setflags(write=False)
+    return th, tuple(sides)
+
+
+def upper_run(m: _Model) -> tuple[float, float, int, int]:
+    """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
+    each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
+    th, sides = _upper_grid()
     mu = _upper(V.ARRAY, m, th)[5]
     ends = []
-    for E, cols in ((MAX_LCA_ANGLE_RAD, range(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, range(i0, -1, -1))):
-        cols = np.array(cols)
-        xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / E, 0.0, 1.0))  # the side's xi of each sample
+    for E, cols, xi in sides:
         f = mu[cols]
         bad = np.flatnonzero(~(f > 0.0))
         first = int(bad[0]) if bad.size else f.size
@@ -250,9 +266,13 @@ def _dip_candidates(f: Array, first) -> Array:
     return out
 
 
+@functools.lru_cache(maxsize=None)
 def _xi(n: int) -> Array:
-    """The samples of an arc in ``n`` cells (``xi`` = 0 .. 1), then one just inside its end."""
-    return np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
+    """The samples of an arc in ``n`` cells (``xi`` = 0 .. 1), then one just inside its end
+    (read-only: one array per ``n``)."""
+    xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
+    xi.setflags(write=False)
+    return xi
 
 
 def _side_samples(m: _Model, racks: Array) -> tuple[Array, ...]:
