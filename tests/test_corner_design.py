@@ -392,3 +392,37 @@ def test_an_edit_the_solver_cannot_move_is_refused_like_a_file():
         dataclasses.replace(d, uca_rear=[204.564819, 37.940485, 247.723264])
     with pytest.raises(ValueError, match=r"invalid design: damper_outer_on: must be one of .* got \['lca'\]"):
         dataclasses.replace(d, damper_outer_on=np.array(["lca"]))
+
+
+#: Point values for the fast path's check: plain ones it takes, and every other kind, which
+#: the number door decides (accepting some, refusing the rest with its message).
+POINT_VALUES = [
+    [1.0, -2.5, 3.0], (1.0, 2, -0.0), [0, 0, 0], np.array([1.0, 2.0, 3.0]), np.array([1.0, 2.0, 3.0])[::-1],
+    [1e5, -1e5, 99999.99], [1e-100, -1e-100, 0.0], [1e-101, 0.0, 0.0], [1e5 + 1e-9, 0.0, 0.0], [10**6, 0, 0],
+    [10**400, 0, 0], [np.nan, 0.0, 0.0], [np.inf, 0.0, 0.0], [True, 0.0, 0.0], [np.float64(1.0), 2.0, 3.0],
+    np.array([1, 2, 3]), np.array([1.0, 2.0, 3.0], dtype=np.float32), np.array([[1.0, 2.0, 3.0]]), [1.0, 2.0],
+    [1.0, 2.0, "3"], [1.0, 2.0, None], [1.0, 2.0, 1 + 2j], "1,2,3", None, np.array([1.0, np.nan, 3.0]),
+]
+
+
+@pytest.mark.parametrize("value", POINT_VALUES, ids=range(len(POINT_VALUES)))
+def test_the_fast_path_for_plain_points_agrees_with_the_number_door(value, monkeypatch):
+    """A plainly valid point skips the per-coordinate number door; any value gives the same
+    point (bit for bit) or the same refusal as through the door alone."""
+    errors = []
+    got = D._point(value, "hardpoints.uca_front", errors)
+    monkeypatch.setattr(D, "_plain_point", lambda value: None)
+    door_errors = []
+    door = D._point(value, "hardpoints.uca_front", door_errors)
+    assert errors == door_errors
+    assert (got is None) == (door is None)
+    if got is not None:
+        assert got.dtype == np.float64 and not got.flags.writeable
+        assert got.tobytes() == door.tobytes()  # -0.0 kept as -0.0
+
+
+def test_the_fast_path_takes_what_files_and_edits_give():
+    assert D._plain_point([1.0, -2.5, 3]) == [1.0, -2.5, 3.0]  # JSON numbers
+    assert D._plain_point(np.array([1.0, 2.0, 3.0])) == [1.0, 2.0, 3.0]  # a design's own points, replaced
+    for value in ([True, 0.0, 0.0], [np.nan, 0.0, 0.0], np.array([1, 2, 3]), [1e-101, 0.0, 0.0], [1.0, 2.0]):
+        assert D._plain_point(value) is None  # the door decides

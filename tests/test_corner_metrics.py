@@ -421,3 +421,17 @@ def test_contact_rates_against_central_differences():
     np.testing.assert_allclose(rates["contact_point"][1], _upright_point_velocity(d, C, 0.0), atol=1e-8)
     scalar = M.contact_rates(S.solve(d, 45.0, -35.0))
     np.testing.assert_allclose(scalar["contact_patch"], rates["contact_patch"][2], atol=1e-12)
+
+
+def test_outputs_of_assembled_poses_do_not_depend_on_failures_beside_them():
+    """compute() takes the values as they are when every element is ok, and masks them per
+    element otherwise: the ok elements' outputs and flags are the same either way."""
+    d = dws_nb.load_preset("fs_front")
+    t = np.array([-25.0, -3.0, 0.0, 17.0])
+    alone = M.compute(S.solve(d, t, 4.0))
+    mixed = M.compute(S.solve(d, np.append(t, 500.0), 4.0))
+    assert not np.asarray(alone.status_code).any() and mixed.status_code[-1] != 0
+    for key in alone:
+        assert np.array_equal(alone[key], mixed[key][:-1]), key
+        assert alone[key].shape == t.shape and alone[key].flags.writeable and np.isnan(mixed[key][-1])
+    assert np.array_equal(alone.flags, mixed.flags[:-1])

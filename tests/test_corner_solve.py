@@ -421,3 +421,95 @@ def test_issue9_reproducer_d0001_assembles_where_the_old_search_stopped_short():
     t = np.linspace(0.0, 30.0, 61)
     many = dws_nb.solve_corner(d, travel_mm=t, rack_mm=10.0)
     assert np.all(many.status == "ok") and np.nanmax(many.residual_mm) <= 1e-6
+
+
+# ----------------------------------------------------------------------------- the reach over many racks
+
+
+def _fresh(d):
+    m = corner_model.model(d)
+    m.reaches.clear()
+    m.samples.clear()
+    return m
+
+
+def test_reach_over_many_racks_equals_the_reach_rack_by_rack():
+    """Random designs (those of the reach check) at 40 random racks each (up to 1.5 times
+    the preset's range, some beyond where the tie rod reaches): the reach of all racks in
+    one vectorised call equals each rack's reach found on its own, with a fresh model cache
+    (the ends' roots then run one by one in Python floats, not as arrays, and stop at their
+    own tolerance): the same kinds (or, where the travel's fold is at the tie-rod toggle
+    itself, either name for that end) and samples; a toggle's angle to 1e-12 rad, a fold's to
+    1e-6 rad (the travel is flat there), the ends' travels to 1e-5 mm (at a toggle, and at a
+    fold next to one, the pose goes like the square root of the distance to the toggle: a
+    last-digit difference in a sine there moves it by ~1e-6 mm)."""
+    from dws_nb.corner import kinematics as K
+    from dws_nb.corner import reach as RE
+
+    rng = np.random.default_rng(21)
+    compared = 0
+    for name, d in _random_designs(12):
+        rack_max = D.PRESET_RANGES[name]["rack_mm"][1]
+        racks = rng.uniform(-1.5 * rack_max, 1.5 * rack_max, 40)
+        m = _fresh(d)
+        together = RE.reach(m, racks)
+        for i, rack in enumerate(racks.tolist()):
+            m = _fresh(d)
+            alone = RE.reach_at(m, rack)
+            for key in ("empty", "empty_kind"):
+                assert alone[key] == together[key][i], (d.name, rack, key)
+            tols = {"gap0": 1e-9}
+            for side in ("lo", "hi"):
+                kind = alone[f"kind_{side}"]
+                if together[f"kind_{side}"][i] != kind:  # only a fold at the tie-rod toggle itself, either name
+                    assert {kind, together[f"kind_{side}"][i]} == {K._TIE, K._EXTREMUM}, (d.name, rack, side)
+                    assert abs(together[f"theta_{side}"][i] - alone[f"theta_{side}"]) <= 1e-12, (d.name, rack, side)
+                tols[f"theta_{side}"] = 1e-6 if kind == K._EXTREMUM else 1e-12
+                tols[f"travel_{side}"] = 1e-5
+            tols["knot_theta"] = max(tols["theta_lo"], tols["theta_hi"])
+            tols["knot_travel"] = max(tols["travel_lo"], tols["travel_hi"])
+            for key, tol in tols.items():
+                np.testing.assert_allclose(together[key][i], alone[key], rtol=0, atol=tol,
+                                           err_msg=f"{d.name}, rack {rack}: {key}")
+            inside = (alone["knot_theta"] != alone["theta_lo"]) & (alone["knot_theta"] != alone["theta_hi"])
+            np.testing.assert_allclose(together["knot_slope"][i][inside], alone["knot_slope"][inside], rtol=1e-9,
+                                       atol=1e-12)  # (the ends' slopes: 0 at a toggle, undefined at a fold)
+            compared += 1
+    assert compared >= 200
+
+
+def test_the_shared_upper_loop_gives_the_kinematics_at_each_sample():
+    """The reach's side samples broadcast one upper loop per design over the racks: bit for
+    bit the kinematics evaluated at each (angle, rack) on its own."""
+    from dws_nb.corner import kinematics as K
+    from dws_nb.corner import reach as RE
+    from dws_nb import _ops as V
+
+    d = dws_nb.load_preset("paper_baseline")
+    m = _fresh(d)
+    racks = np.linspace(-30.0, 30.0, 7)
+    th, mt, vz, gu, tr = RE._side_samples(m, racks)
+    rows = np.concatenate([racks, racks])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = K._kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(rows, th.shape[1]))
+    assert np.array_equal(mt.reshape(-1), k["margin_t"], equal_nan=True)
+    assert np.array_equal(vz.reshape(-1), k["vWz"], equal_nan=True)
+    assert np.array_equal(gu.reshape(-1), k["gap_u"], equal_nan=True)
+    assert np.array_equal(tr.reshape(-1), k["W"][2] - m.W0[2], equal_nan=True)
+
+
+def test_random_poses_each_at_its_own_rack_equal_a_loop():
+    """300 random (travel, rack) pairs, every rack distinct (a reach each, found together):
+    the batch equals one scalar solve per pair (status, angle, points)."""
+    d = dws_nb.load_preset("car_sla_front")
+    rng = np.random.default_rng(5)
+    t, r = rng.uniform(-250.0, 250.0, 300), rng.uniform(-90.0, 90.0, 300)
+    _fresh(d)
+    batch = S.solve(d, t, r)
+    assert 0 < np.count_nonzero(batch.ok) < t.size  # some beyond the reach
+    for k in range(0, t.size, 3):
+        one = S.solve(d, float(t[k]), float(r[k]))
+        assert one.status == batch.status[k] and one.message == batch.message[k]
+        assert one.lca_angle_rad == pytest.approx(batch.lca_angle_rad[k], abs=1e-13, nan_ok=True)
+        for n in MOVING:
+            np.testing.assert_allclose(one.points[n], batch.points[n][k], atol=1e-11)

@@ -128,3 +128,18 @@ def test_undefined_outputs_are_explained_per_row():
     finite = np.abs(tab["svsa_mm"][~nan])
     assert finite.max() <= 1e6 + 1e3  # never a huge number: beyond 1 km it is "at infinity"
     assert D.PRESET_RANGES["paper_baseline"]["travel_mm"] == (-40.0, 40.0)
+
+
+def test_one_block_and_many_blocks_give_the_same_table(monkeypatch):
+    """A sweep of one block takes its outputs as the columns; in blocks of 7 rows they are
+    copied block by block: the same table, bit for bit, messages included."""
+    d = dws_nb.load_preset("fs_front")
+    t, r = np.linspace(-30.0, 400.0, 23), [0.0, 12.5]
+    one = dws_nb.sweep(d, t, r)
+    monkeypatch.setattr(SWEEP_MODULE, "BLOCK", 7)
+    many = dws_nb.sweep(d, t, r)
+    assert list(one) == list(many) and "infeasible" in one["status"]
+    for k in one:
+        a, b = one[k], many[k]
+        assert a.dtype == b.dtype and (np.array_equal(a, b, equal_nan=True) if a.dtype.kind == "f"
+                                       else np.array_equal(a, b)), k
