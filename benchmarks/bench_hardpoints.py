@@ -2,17 +2,23 @@
 
     python benchmarks/bench_hardpoints.py [--preset fs_front] [--grid 1001]
 
+Each timed figure is the median wall time and, in brackets, the median CPU time of this
+process (``time.process_time``: less sensitive to other work on a shared machine); the
+load average is printed first.
+
 1. a 161-point travel sweep with every output of CONVENTIONS.md (``dws_nb.sweep``),
-   median over repeated calls (target <= 1 ms); the set-up of a new design
-   (``model(design)``: its circles, the upper loop's interval and the reach at rack 0;
-   target <= 1 ms), and a new design's first sweep;
+   median over repeated calls (target <= 1 ms); the set-up of a new design (its
+   construction: validation, which prepares the solver's model: its circles, the upper
+   loop's interval and the reach at rack 0; target <= 1 ms), and a new design's first sweep;
 1b. a 61-point steer sweep (rack -30..30 mm) at a travel where a few racks are out of
    reach, against 61 feasible rows of the same sweep, both on a design whose reaches are
    not yet cached (as after a hardpoint nudge) and cached: infeasible rows cost no more
    than feasible ones (target: ratio <= 1.5);
 2. a travel x rack grid solved vectorised, poses per second, solve only and solve plus
-   every output into the table (target >= 1e5 poses/s); and random (travel, rack) pairs,
-   every rack distinct, so that each pose pays for the reach at its rack;
+   every output into the table (target >= 1e5 poses/s); and, reaches not cached, a 161 x 161
+   grid (a reach per rack for 161 poses) and random (travel, rack) pairs, every rack
+   distinct, so that each pose pays for the reach at its rack (target >= 2e4 poses/s; the
+   reach per rack was about 0.1 ms, some 8e3 poses/s);
 3. the same design solved point by point by a plain rigid-body ``scipy.optimize.least_squares``
    (the upright's rotation vector and translation; five link lengths and the travel target
    as residuals), warm-started from the previous point along the 161-point sweep, against
@@ -25,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 from pathlib import Path
 import platform
@@ -43,6 +50,24 @@ sys.path[:0] = [str(HERE), str(HERE.parent / "tests")]
 from _timing import median_s  # noqa: E402
 from reference import MOVING, least_squares_solver  # noqa: E402
 
+
+def median_cpu_s(fn, repeat: int, warmup: int = 20) -> float:
+    """Median CPU time of this process for ``fn()`` over ``repeat`` calls, after ``warmup`` (s)."""
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return float(np.median(times))
+
+
+def both_ms(fn, repeat: int, warmup: int = 20) -> str:
+    """``fn``'s median wall time and, in brackets, its median CPU time (ms)."""
+    return f"{median_s(fn, repeat, warmup) * 1e3:6.2f} ms ({median_cpu_s(fn, repeat, warmup) * 1e3:5.2f} CPU)"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--preset", default="fs_front", choices=D.PRESETS)
@@ -52,20 +77,19 @@ def main() -> None:
     d = dws_nb.load_preset(args.preset)
     rng = D.PRESET_RANGES[args.preset]
     print(f"dws_nb {dws_nb.__version__}, numpy {np.__version__}, Python {platform.python_version()}, "
-          f"{platform.machine()}; preset {args.preset}: travel {rng['travel_mm']} mm, rack {rng['rack_mm']} mm")
+          f"{platform.machine()}; preset {args.preset}: travel {rng['travel_mm']} mm, rack {rng['rack_mm']} mm; "
+          f"load average {os.getloadavg()[0]:.2f}")
 
     travel = np.linspace(*rng["travel_mm"], 161)
     keys = M.output_keys(d)
-    t_sweep = median_s(lambda: dws_nb.sweep(d, travel), args.repeat)
     print(f"161-point travel sweep, all {len(keys)} outputs into the table (median of {args.repeat}): "
-          f"{t_sweep * 1e3:6.2f} ms   (target <= 1 ms)")
+          f"{both_ms(lambda: dws_nb.sweep(d, travel), args.repeat)}   (target <= 1 ms)")
     # a Design validates on construction, which prepares (and caches) its solver model: the
     # set-up of a new design is the construction itself (what a hardpoint nudge in the app pays)
-    t_setup = median_s(lambda: dataclasses.replace(d), args.repeat)
     print(f"set-up of a new design, construction with model(design) (median of {args.repeat}): "
-          f"{t_setup * 1e3:6.2f} ms   (target <= 1 ms)")
-    t_first = median_s(lambda: dws_nb.sweep(dataclasses.replace(d), travel), args.repeat)
-    print(f"a new design's set-up and first 161-point sweep (median of {args.repeat}):  {t_first * 1e3:6.2f} ms")
+          f"{both_ms(lambda: dataclasses.replace(d), args.repeat)}   (target <= 1 ms)")
+    print(f"a new design's set-up and first 161-point sweep (median of {args.repeat}):  "
+          f"{both_ms(lambda: dws_nb.sweep(dataclasses.replace(d), travel), args.repeat)}")
     steer(d, args.repeat)
 
     t_grid = np.linspace(*rng["travel_mm"], args.grid)
@@ -87,12 +111,25 @@ def main() -> None:
     print(f"{args.grid} x {args.grid} travel x rack grid, all outputs (sweep): {n / best_table:12,.0f} poses/s "
           f"(table of {table.n_rows} rows x {len(table)} columns)   (target >= 1e5/s)")
 
+    small_t, small_r = np.linspace(*rng["travel_mm"], 161), np.linspace(*rng["rack_mm"], 161)
+
+    def small_grid():
+        uncache(d)
+        S.solve(d, *np.meshgrid(small_t, small_r))
+
     pairs = np.random.default_rng(1)
     tp, rp = pairs.uniform(*rng["travel_mm"], 16384), pairs.uniform(*rng["rack_mm"], 16384)
-    t0 = time.perf_counter()
-    S.solve(d, tp, rp)
-    t_pairs = time.perf_counter() - t0
-    print(f"16384 random (travel, rack) pairs, every rack distinct (a reach each):  {tp.size / t_pairs:12,.0f} poses/s")
+
+    def random_pairs():
+        uncache(d)
+        S.solve(d, tp, rp)
+
+    for what, fn, n_poses in (("161 x 161 travel x rack grid, reaches not cached (161 reaches)", small_grid, 161 ** 2),
+                              ("16384 random (travel, rack) pairs, every rack distinct (a reach each)", random_pairs,
+                               tp.size)):
+        wall, cpu = median_s(fn, 5, warmup=1), median_cpu_s(fn, 5, warmup=1)
+        print(f"{what}: {n_poses / wall:9,.0f} poses/s ({n_poses / cpu:,.0f} per CPU s)   (target >= 2e4/s)")
+    uncache(d)
 
     solve_ls = least_squares_solver(d)
     order = np.argsort(np.abs(travel), kind="stable")  # outwards from the design, warm-started
@@ -115,6 +152,14 @@ def main() -> None:
           f"(least_squares / this: {t_ls / t_one:.0f}x)")
 
 
+def uncache(d) -> None:
+    """Forget the reaches of ``d`` and their rack-independent samples (as for a new design;
+    a solver without these caches: nothing to forget)."""
+    m = CM.model(d)
+    for name in ("reaches", "samples"):
+        getattr(m, name, {}).clear()
+
+
 def steer(d, repeat: int) -> None:
     """A 61-point steer sweep with a few racks out of reach against the same number of
     feasible rows (its feasible racks, repeated), cold (reaches not cached) and warm."""
@@ -129,11 +174,9 @@ def steer(d, repeat: int) -> None:
         return
     hard = min(some, key=lambda t: (abs(counts[t] - 3), abs(t)))
     feasible = np.resize(racks[S.solve(d, hard, racks).ok], racks.size)
-    cache = getattr(CM.model(d), "reaches", {})  # (a solver without a cache of reaches: cold is warm)
-
     def cold(r):
         def run():
-            cache.clear()
+            uncache(d)
             S.solve(d, hard, r)
         return median_s(run, max(repeat // 4, 10), warmup=3)
 
