@@ -233,10 +233,9 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
         f = mu[cols]
         bad = np.flatnonzero(~(f > 0.0))
         first = int(bad[0]) if bad.size else f.size
-        cand = _dip_candidates(f[None, :], first)[0]
         o = V.SCALAR
         g = lambda x, E=E: _condition(o, m, _UPPER, 0.0, E, 0.0, x)  # noqa: E731
-        for j in np.flatnonzero(cand):
+        for j in _dip_candidates(f[None, :], first)[1]:
             found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1], MARGIN_RESOLUTION_MM)
             if found:
                 first, xb, gb = j, x, g(x)
@@ -254,16 +253,20 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
     return e_lo, e_hi, k_lo, k_hi
 
 
-def _dip_candidates(f: Array, first) -> Array:
-    """Samples (rows x columns) that are a local minimum before the first failing one
+def _dip_candidates(f: Array, first) -> tuple[Array, Array]:
+    """The samples (rows x columns) that are a local minimum before the first failing one
     (``first`` per row) and could dip to zero in a neighbouring cell: with at most the
-    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too)."""
+    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too);
+    their rows and columns."""
     fa, fm, fb = f[:, :-2], f[:, 1:-1], f[:, 2:]
-    cols = np.arange(1, f.shape[1] - 1)
-    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (cols[None, :] + 1 < np.reshape(first, (-1, 1)))
-    out = np.zeros(f.shape, bool)
-    out[:, 1:-1] = cand
-    return out
+    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[1]] < np.reshape(first, (-1, 1)))
+    r, j = np.nonzero(cand)
+    return r, j + 1
+
+
+#: Column numbers (read-only).
+_COLUMNS = np.arange(max(UPPER_CELLS, SIDE_CELLS) + 2)
+_COLUMNS.setflags(write=False)
 
 
 @functools.lru_cache(maxsize=None)
@@ -323,17 +326,16 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
             k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
         mt, vz, gu = (np.reshape(k[key], th.shape) for key in ("margin_t", "vWz", "gap_u"))
         tr = np.reshape(k["W"][2], th.shape) - m.W0[2]
-    shape = th.shape
     fv = vz * (2.0 * np.abs(E - A)[:, None] * (1.0 - xi[None, :]))
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
     xi = xi[:-1]
     closed = (gu <= CLOSE_TOL_MM) & (mt > 0.0)
     closed[:, n] |= kind_E == _TIE  # an arc ending at a tie-rod toggle: its margin is 0 at E
-    rising = np.ones(shape[:1] + (n + 1,), bool)
-    rising[:, 1:] = (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0
-    ok = closed & (fv > 0.0) & rising
-    first = np.where(ok.all(axis=1), n + 1, np.argmin(ok, axis=1))
+    ok = closed & (fv > 0.0)
+    ok[:, 1:] &= (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0  # the travel rose from the sample before
+    first = np.argmin(ok, axis=1)
+    first[ok[np.arange(nr), first]] = n + 1  # (every sample is fine)
     rows = np.arange(nr)
     fc = np.minimum(first, n)
     kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE, np.where(
@@ -346,8 +348,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     # a loop that opens and closes again (or touches its toggle), or a fold, between two
     # samples before the first failure
     for ck, floor in ((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)):
-        cand = _dip_candidates(val[ck], first)
-        r, j = np.nonzero(cand)
+        r, j = _dip_candidates(val[ck], first)
         if r.size:
             f = val[ck]
             found, x = _batch(m, ck, A[r], E[r], racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
@@ -361,8 +362,9 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     xe = np.ones(nr)
     empty = first == 0
     fc = np.minimum(first, n)
-    for ck in (_TIE, _EXTREMUM, _UPPER):
-        sel = np.flatnonzero((kind == ck) & (first <= n) & ~empty)
+    live = (first <= n) & ~empty
+    for ck in (_TIE, _EXTREMUM, _UPPER) if live.any() else ():
+        sel = np.flatnonzero(live & (kind == ck))
         if not sel.size:
             continue
         args = (m, ck, A[sel], E[sel], racks[sel])
@@ -383,7 +385,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
                        SUB_CELLS, depth + 1)
             hit = sub["kind"] != _CELL
             th_end[cell[hit]], kind[cell[hit]] = sub["theta"][hit], sub["kind"][hit]
-    tie = np.flatnonzero((kind == _TIE) & ~empty & (first <= n))
+    tie = np.flatnonzero(live & (kind == _TIE))
     if tie.size and depth < MAX_DEPTH:
         # near a tie-rod toggle the pose goes like the square root of the distance to it: the
         # travel may turn back (and again) between the last sample and it; sample that stretch
