@@ -27,10 +27,10 @@ _NONE, _UPPER, _TIE, _EXTREMUM, _HALF_TURN = 0, 1, 2, 3, 4
 # --------------------------------------------------------------------------------------
 
 
-def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
-    """Where the circle (centre ``c``, unit axis ``k``, radius ``r``) meets the sphere
-    ``|x - s| = R``, on the root ``sign``: the unit radial direction ``u`` of the point,
-    its gap (mm, 0 when it closes) and its margin to a toggle (mm)."""
+def _span(o, c: V.Vec, k: V.Vec, r, s: V.Vec):
+    """The circle (centre ``c``, unit axis ``k``, radius ``r``) seen from ``s``: ``c - s``
+    projected on the circle's plane ``p``, its length ``pn``, ``|c - s|^2 + r^2`` and
+    ``2 r pn``, and the distances from ``s`` to the circle's nearest and farthest points."""
     d = V.sub(c, s)
     p = V.axpy(-V.dot(d, k), k, d)  # d projected on the circle's plane
     pn = V.norm(o, p)
@@ -38,6 +38,21 @@ def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
     rho = 2.0 * r * pn
     dmin = o.sqrt(o.maximum(base - rho, 0.0))
     dmax = o.sqrt(base + rho)
+    return p, pn, base, rho, dmin, dmax
+
+
+def _margin(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R):
+    """The margin to a toggle (mm) of where the circle meets the sphere ``|x - s| = R`` (as
+    :func:`_circle_sphere` gives it, without the point)."""
+    dmin, dmax = _span(o, c, k, r, s)[4:]
+    return o.minimum(R - dmin, dmax - R)
+
+
+def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
+    """Where the circle (centre ``c``, unit axis ``k``, radius ``r``) meets the sphere
+    ``|x - s| = R``, on the root ``sign``: the unit radial direction ``u`` of the point,
+    its gap (mm, 0 when it closes) and its margin to a toggle (mm)."""
+    p, pn, base, rho, dmin, dmax = _span(o, c, k, r, s)
     gap = o.maximum(o.maximum(dmin - R, R - dmax), 0.0)
     margin = o.minimum(R - dmin, dmax - R)
     cos_ = o.div(R * R - base, rho, 1.0)
@@ -48,17 +63,29 @@ def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
     return u, gap, margin
 
 
+def _lower(o, m: _Model, theta):
+    """The lower arm at angle ``theta`` (rad): cos and sin of it, its unit radial direction
+    ``u_l`` and its outer joint ``L``."""
+    ct, st = o.cos(theta), o.sin(theta)
+    u_l = V.comb(ct, m.e1_l, st, m.e2_l)
+    return ct, st, u_l, V.axpy(m.r_l, u_l, m.c_l)
+
+
 def _upper(o, m: _Model, theta):
     """The upper loop at lower-arm angle ``theta`` (rad): the lower arm's unit radial
     direction ``u_l``, its outer joint ``L`` and velocity ``vL`` per unit rate of theta, and
     the upper loop's ``u``, gap and margin (mm) as :func:`_circle_sphere` gives them.  The
     upper loop does not depend on the rack."""
-    ct, st = o.cos(theta), o.sin(theta)
-    u_l = V.comb(ct, m.e1_l, st, m.e2_l)
-    L = V.axpy(m.r_l, u_l, m.c_l)
+    ct, st, u_l, L = _lower(o, m, theta)
     vL = V.scale(m.r_l, V.comb(-st, m.e1_l, ct, m.e2_l))
     u, gap_u, margin_u = _circle_sphere(o, m.c_u, m.k_u, m.r_u, L, m.l_ul, m.s_u)
     return u_l, L, vL, u, gap_u, margin_u
+
+
+def _upper_margin(o, m: _Model, theta):
+    """The upper loop's margin to a toggle (mm) at lower-arm angle ``theta`` (the reach's
+    search for its interval), without the pose."""
+    return _margin(o, m.c_u, m.k_u, m.r_u, _lower(o, m, theta)[3], m.l_ul)
 
 
 def _axis(o, m: _Model, L, u):
@@ -73,17 +100,24 @@ def _tie_loop(o, m: _Model, L, e, rack):
     """The tie-rod loop about the upright's axis (``L``, unit ``e``) at ``rack``: the tie
     rod's inner joint I, the centre of tie_outer's circle about the axis, and its unit radial
     direction g, gap and margin (mm) as :func:`_circle_sphere` gives them."""
-    I = (m.tie_inner[0], m.tie_inner[1] + rack * m.rack_gain, m.tie_inner[2])
-    c_t = V.axpy(m.t_ax, e, L)
+    I, c_t = _tie_circle(m, L, e, rack)
     g, gap_t, margin_t = _circle_sphere(o, c_t, e, m.rho_t, I, m.l_t, m.s_t)
     return I, c_t, g, gap_t, margin_t
+
+
+def _tie_circle(m: _Model, L, e, rack):
+    """The tie rod's inner joint at ``rack`` and the centre of tie_outer's circle about the
+    upright's axis (``L``, unit ``e``)."""
+    return (m.tie_inner[0], m.tie_inner[1] + rack * m.rack_gain, m.tie_inner[2]), V.axpy(m.t_ax, e, L)
 
 
 def _tie_margin(o, m: _Model, theta, rack):
     """The tie-rod loop's margin to a toggle (mm) at lower-arm angle ``theta`` and ``rack``,
     without the velocities (the reach's roots of that margin)."""
-    _, L, _, u, _, _ = _upper(o, m, theta)
-    return _tie_loop(o, m, L, _axis(o, m, L, u)[3], rack)[4]
+    L = _lower(o, m, theta)[3]
+    e = _axis(o, m, L, _circle_sphere(o, m.c_u, m.k_u, m.r_u, L, m.l_ul, m.s_u)[0])[3]
+    I, c_t = _tie_circle(m, L, e, rack)
+    return _margin(o, c_t, e, m.rho_t, I, m.l_t)
 
 
 def _upper_pose(o, m: _Model, theta) -> dict:

@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 
 from .. import _ops as V
 from .kinematics import (
-    CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _tie_margin, _upper, _upper_pose,
+    CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _tie_margin, _upper_margin, _upper_pose,
 )
 
 if TYPE_CHECKING:
@@ -116,7 +116,7 @@ def _condition(o, m: _Model, kind: int, A, E, rack, xi):
     the sign of ``E - A`` (mm, > 0 = the travel rises with theta)."""
     th = _theta(A, E, xi)
     if kind == _UPPER:
-        return _upper(o, m, th)[5]
+        return _upper_margin(o, m, th)
     if kind == _TIE:
         return _tie_margin(o, m, th, rack)
     return _kinematics(o, m, th, rack)["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
@@ -227,7 +227,7 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
     """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
     each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
     th, sides = _upper_grid()
-    mu = _upper(V.ARRAY, m, th)[5]
+    mu = _upper_margin(V.ARRAY, m, th)
     ends = []
     for E, cols, xi in sides:
         f = mu[cols]
