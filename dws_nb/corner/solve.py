@@ -122,16 +122,18 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
     vz = k["vWz"]
     rising = o.and_(feas, vz > MIN_TRAVEL_RATE_MM_PER_RAD)
     newton = x - o.div(f, o.where(rising, vz, 0.0), math.nan)
-    sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
-    u = o.sqrt(abs(toggle - x))
-    u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
-    newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
-    # next to a fold (its travel ``fold``) the travel goes like the square of the distance to
-    # it: Newton on sqrt|fold - travel|, which is smooth there
-    d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
-    d_t = abs(fold - target_z)
-    step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
-    newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
+    if o.any(toggle == toggle):  # (most cells touch no end of the reach: skipped when none does)
+        sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
+        u = o.sqrt(abs(toggle - x))
+        u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
+        newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
+    if o.any(fold == fold):
+        # next to a fold (its travel ``fold``) the travel goes like the square of the distance
+        # to it: Newton on sqrt|fold - travel|, which is smooth there
+        d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
+        d_t = abs(fold - target_z)
+        step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
+        newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
     steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
     met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
     polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM, newton == newton), newton, x)
