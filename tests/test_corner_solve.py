@@ -513,3 +513,25 @@ def test_random_poses_each_at_its_own_rack_equal_a_loop():
         assert one.lca_angle_rad == pytest.approx(batch.lca_angle_rad[k], abs=1e-13, nan_ok=True)
         for n in MOVING:
             np.testing.assert_allclose(one.points[n], batch.points[n][k], atol=1e-11)
+
+
+def test_more_racks_than_the_cache_holds_solve_again_the_same(monkeypatch):
+    """More distinct racks than the cache of reaches holds, solved twice, and again with some
+    of them cached: the same results each time (the cache used to be emptied under a call's
+    feet, and the second call failed with a KeyError)."""
+    from dws_nb.corner import reach as RE
+
+    monkeypatch.setattr(RE, "CACHE_RACKS", 50)
+    d = dws_nb.load_preset("fs_front")
+    m = _fresh(d)
+    racks = np.linspace(-40.0, 40.0, 120)
+    first = S.solve(d, 5.0, racks)
+    assert len(m.reaches) <= RE.CACHE_RACKS
+    for order in (slice(None), slice(None, None, -1)):  # again, and again in reverse order
+        again = S.solve(d, 5.0, racks[order])
+        assert np.array_equal(again.status, first.status[order])
+        assert np.array_equal(again.lca_angle_rad, first.lca_angle_rad[order], equal_nan=True)
+    mixed = np.concatenate([racks[:30], np.linspace(41.0, 60.0, 40)])  # some cached, some not
+    both = S.solve(d, 5.0, mixed)
+    assert np.array_equal(both.lca_angle_rad[:30], first.lca_angle_rad[:30], equal_nan=True)
+    assert [both.message[i] for i in range(30)] == [first.message[i] for i in range(30)]

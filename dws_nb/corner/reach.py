@@ -465,16 +465,25 @@ def reach(m: _Model, racks: Array) -> dict:
     increasing theta and travel, clamped to the ends.
     """
     cache = m.reaches
-    missing = [r for r in dict.fromkeys(racks.tolist()) if r not in cache]
+    keys = racks.tolist()
+    unique = list(dict.fromkeys(keys))
+    missing = [r for r in unique if r not in cache]
+    if not missing:
+        got = [cache[r] for r in keys]
+        return {k: np.array([g[k] for g in got]) for k in _ROW_KEYS}
+    cached = [r for r in unique if r in cache]
+    blocks = [_compute(m, np.array(missing[lo:lo + RACK_BLOCK])) for lo in range(0, len(missing), RACK_BLOCK)]
+    parts = blocks + ([{k: np.array([cache[r][k] for r in cached]) for k in _ROW_KEYS}] if cached else [])
+    where = {r: i for i, r in enumerate(missing + cached)}
+    sel = np.array([where[r] for r in keys], dtype=np.intp)
+    out = {k: np.concatenate([p[k] for p in parts])[sel] for k in _ROW_KEYS}
+    # cache the new racks' rows, at most CACHE_RACKS of them (the cache is emptied when full)
     if len(cache) + len(missing) > CACHE_RACKS:
         cache.clear()
-    for lo in range(0, len(missing), RACK_BLOCK):
-        block = np.array(missing[lo:lo + RACK_BLOCK])
-        rows = _compute(m, block)
-        for i, r in enumerate(block.tolist()):
+    for b, rows in enumerate(blocks[:-(-CACHE_RACKS // RACK_BLOCK)]):
+        for i, r in enumerate(missing[b * RACK_BLOCK:min((b + 1) * RACK_BLOCK, CACHE_RACKS)]):
             cache[r] = {k: rows[k][i] for k in _ROW_KEYS}
-    got = [cache[r] for r in racks.tolist()]
-    return {k: np.array([g[k] for g in got]) for k in _ROW_KEYS}
+    return out
 
 
 def reach_at(m: _Model, rack: float) -> dict:
