@@ -474,9 +474,12 @@ def reach(m: _Model, racks: Array) -> dict:
     cached = [r for r in unique if r in cache]
     blocks = [_compute(m, np.array(missing[lo:lo + RACK_BLOCK])) for lo in range(0, len(missing), RACK_BLOCK)]
     parts = blocks + ([{k: np.array([cache[r][k] for r in cached]) for k in _ROW_KEYS}] if cached else [])
-    where = {r: i for i, r in enumerate(missing + cached)}
-    sel = np.array([where[r] for r in keys], dtype=np.intp)
-    out = {k: np.concatenate([p[k] for p in parts])[sel] for k in _ROW_KEYS}
+    if len(parts) == 1 and len(keys) == len(missing):  # distinct new racks, one block: its rows, in order
+        out = parts[0]
+    else:
+        where = {r: i for i, r in enumerate(missing + cached)}
+        sel = np.array([where[r] for r in keys], dtype=np.intp)
+        out = {k: np.concatenate([p[k] for p in parts])[sel] for k in _ROW_KEYS}
     # cache the new racks' rows, at most CACHE_RACKS of them (the cache is emptied when full)
     if len(cache) + len(missing) > CACHE_RACKS:
         cache.clear()
