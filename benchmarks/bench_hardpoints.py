@@ -9,7 +9,9 @@ load average is printed first.
 1. a 161-point travel sweep with every output of CONVENTIONS.md (``dws_nb.sweep``),
    median over repeated calls (target <= 1 ms); the set-up of a new design (its
    construction: validation, which prepares the solver's model: its circles, the upper
-   loop's interval and the reach at rack 0; target <= 1 ms), and a new design's first sweep;
+   loop's interval and the reach at rack 0; target <= 1 ms), a new design's first sweep, and
+   its travel and steer sweeps (161 points each: what the app's hardpoint tab solves after a
+   hardpoint nudge);
 1b. a 61-point steer sweep (rack -30..30 mm) at a travel where a few racks are out of
    reach, against 61 feasible rows of the same sweep, both on a design whose reaches are
    not yet cached (as after a hardpoint nudge) and cached: infeasible rows cost no more
@@ -90,6 +92,16 @@ def main() -> None:
           f"{both_ms(lambda: dataclasses.replace(d), args.repeat)}   (target <= 1 ms)")
     print(f"a new design's set-up and first 161-point sweep (median of {args.repeat}):  "
           f"{both_ms(lambda: dws_nb.sweep(dataclasses.replace(d), travel), args.repeat)}")
+    racks = np.linspace(*rng["rack_mm"], 161)
+
+    def nudge():  # what the app's hardpoint tab solves after a hardpoint nudge: its two curves
+        new = dataclasses.replace(d)
+        dws_nb.sweep(new, travel)
+        dws_nb.sweep(new, 0.0, racks)
+
+    print(f"a new design's set-up, 161-point travel sweep and 161-point steer sweep (161 reaches; the app's "
+          f"curves after a hardpoint nudge, median of {max(args.repeat // 4, 10)}): "
+          f"{both_ms(nudge, max(args.repeat // 4, 10), warmup=3)}")
     steer(d, args.repeat)
 
     t_grid = np.linspace(*rng["travel_mm"], args.grid)
