@@ -36,7 +36,8 @@ three, found by sampling then bracketing:
 
 The samples inside the reach also serve as the travel root's table of starting guesses
 (:mod:`dws_nb.corner.solve`).  A reach is cached per (design, rack) in the prepared model;
-many racks are computed at once, vectorised.
+many racks are computed at once, vectorised: both sides' samples are at the same angles at
+every rack, so their upper loop is evaluated once per design and broadcast over the racks.
 """
 
 from __future__ import annotations
