@@ -61,7 +61,7 @@ from .model import (
 from .reach import reach, reach_at
 from .result import CornerPose
 
-__all__ = ["solve", "solve_lca_angle", "solve_flat"]
+__all__ = ["solve", "solve_lca_angle"]
 
 Array = NDArray[np.float64]
 
