@@ -309,11 +309,10 @@ def _number(value: Any, key: str, errors: list[str], limit: float = MAX_COORDINA
 
 
 def _plain_point(value: Any) -> list[float] | None:
-    """``value``'s three coordinates when it is plainly a valid point (a float64 array
-    ``(3,)`` or a list or tuple of three Python floats or integers, each finite, within
-    :data:`MAX_COORDINATE_MM` and 0 or at least the number door's smallest magnitude), else
-    None: the number door then checks it and says what is wrong.  The common case (a
-    design edited or loaded from JSON) without a door call per coordinate."""
+    """``value``'s coordinates when it is plainly a valid point (a float64 array ``(3,)``, or
+    three Python floats or integers, each within :data:`MAX_COORDINATE_MM` and 0 or at least
+    the door's smallest magnitude: a design edited or loaded from JSON), else None (the number
+    door then decides, and words what is wrong)."""
     if isinstance(value, np.ndarray):
         if value.dtype != np.float64 or value.shape != (3,):
             return None
@@ -331,26 +330,23 @@ def _plain_point(value: Any) -> list[float] | None:
 
 def _point(value: Any, key: str, errors: list[str]) -> Array | None:
     """``value`` as a read-only float array ``(3,)``, or None after recording why not."""
-    plain = _plain_point(value)
-    if plain is not None:
-        a = np.array(plain, dtype=np.float64)
-        a.setflags(write=False)
-        return a
-    if isinstance(value, np.ndarray):
-        items = list(value.reshape(-1)) if value.shape == (3,) else None
-    elif isinstance(value, (list, tuple)):
-        items = list(value) if len(value) == 3 else None
-    else:
-        items = None
-    if items is None:
-        errors.append(f"{key}: must be three numbers [x, y, z] in mm, got {_short(value)}")
-        return None
-    sub: list[str] = []
-    values = [_number(v, key, sub) for v in items]
-    if sub:
-        errors.append(f"{key}: must be three finite numbers [x, y, z] in mm, each within +/-{MAX_COORDINATE_MM:g} "
-                      f"({_COORDINATE_REASON}), got {_short(value)}")
-        return None
+    values = _plain_point(value)
+    if values is None:
+        if isinstance(value, np.ndarray):
+            items = list(value.reshape(-1)) if value.shape == (3,) else None
+        elif isinstance(value, (list, tuple)):
+            items = list(value) if len(value) == 3 else None
+        else:
+            items = None
+        if items is None:
+            errors.append(f"{key}: must be three numbers [x, y, z] in mm, got {_short(value)}")
+            return None
+        sub: list[str] = []
+        values = [_number(v, key, sub) for v in items]
+        if sub:
+            errors.append(f"{key}: must be three finite numbers [x, y, z] in mm, each within "
+                          f"+/-{MAX_COORDINATE_MM:g} ({_COORDINATE_REASON}), got {_short(value)}")
+            return None
     a = np.array(values, dtype=np.float64)
     a.setflags(write=False)
     return a
@@ -364,8 +360,7 @@ def _line_distance(p: V.Vec, a: V.Vec, b: V.Vec) -> float:
 
 
 def _geometry_errors(d: Design) -> list[str]:
-    """Degenerate geometry at the design position, each naming its key (in Python floats:
-    a few dozen operations on 3-vectors)."""
+    """Degenerate geometry at the design position, each naming its key."""
     hp = "hardpoints."
     errors: list[str] = []
     P = {key: getattr(d, key).tolist() for key in POINT_NAMES + (DAMPER_POINT_NAMES if d.has_damper else ())}
