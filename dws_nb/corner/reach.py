@@ -36,11 +36,13 @@ three, found by sampling then bracketing:
 
 The samples inside the reach also serve as the travel root's table of starting guesses
 (:mod:`dws_nb.corner.solve`).  A reach is cached per (design, rack) in the prepared model;
-many racks are computed at once, vectorised.
+many racks are computed at once, vectorised: both sides' samples are at the same angles at
+every rack, so their upper loop is evaluated once per design and broadcast over the racks.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -48,7 +50,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _ops as V
-from .kinematics import CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _upper
+from .kinematics import (
+    CLOSE_TOL_MM, _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics, _pose, _tie_margin, _upper_margin, _upper_pose,
+)
 
 if TYPE_CHECKING:
     from .model import _Model
@@ -91,8 +95,11 @@ DIP_STEPS = 12
 SCALAR_BELOW = 12
 #: Reaches cached per design (racks); the cache is emptied when full.
 CACHE_RACKS = 4096
-#: Racks whose reaches are sampled in one vectorised block.
-RACK_BLOCK = 128
+#: Racks whose reaches are found in one vectorised block...
+RACK_BLOCK = 1024
+#: ... their samples evaluated in blocks of at most this many poses (cache-sized: see
+#: dws_nb.corner.model.CHUNK).
+SAMPLE_BLOCK = 16384
 
 
 #: (internal) the end lies somewhere inside a cell: sample it again.
@@ -110,11 +117,10 @@ def _condition(o, m: _Model, kind: int, A, E, rack, xi):
     the sign of ``E - A`` (mm, > 0 = the travel rises with theta)."""
     th = _theta(A, E, xi)
     if kind == _UPPER:
-        return _upper(o, m, th)[5]
-    k = _kinematics(o, m, th, rack)
+        return _upper_margin(o, m, th)
     if kind == _TIE:
-        return k["margin_t"]
-    return k["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
+        return _tie_margin(o, m, th, rack)
+    return _kinematics(o, m, th, rack)["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
 
 
 def _batch(m: _Model, kind: int, A: Array, E: Array, rack: Array, step, *args: Array):
@@ -201,24 +207,36 @@ def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
     return found, x
 
 
-def upper_run(m: _Model) -> tuple[float, float, int, int]:
-    """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
-    each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
+@functools.lru_cache(maxsize=None)
+def _upper_grid() -> tuple[Array, tuple]:
+    """The upper loop's samples (:data:`UPPER_CELLS` cells over +-:data:`MAX_LCA_ANGLE_RAD`,
+    the design angle 0 among them), and per side outwards from 0: its end, the samples'
+    columns and their ``xi`` on the arc 0 -> end (read-only arrays, the same for every design)."""
     th = np.linspace(-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD, UPPER_CELLS + 1)
     i0 = UPPER_CELLS // 2
     th[i0] = 0.0
-    mu = _upper(V.ARRAY, m, th)[5]
-    ends = []
-    for E, cols in ((MAX_LCA_ANGLE_RAD, range(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, range(i0, -1, -1))):
-        cols = np.array(cols)
+    sides = []
+    for E, cols in ((MAX_LCA_ANGLE_RAD, np.arange(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, np.arange(i0, -1, -1))):
         xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / E, 0.0, 1.0))  # the side's xi of each sample
+        sides.append((E, cols, xi))
+    for a in [th] + [a for _, c, x in sides for a in (c, x)]:
+        a.setflags(write=False)
+    return th, tuple(sides)
+
+
+def upper_run(m: _Model) -> tuple[float, float, int, int]:
+    """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
+    each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
+    th, sides = _upper_grid()
+    mu = _upper_margin(V.ARRAY, m, th)
+    ends = []
+    for E, cols, xi in sides:
         f = mu[cols]
         bad = np.flatnonzero(~(f > 0.0))
         first = int(bad[0]) if bad.size else f.size
-        cand = _dip_candidates(f[None, :], first)[0]
         o = V.SCALAR
         g = lambda x, E=E: _condition(o, m, _UPPER, 0.0, E, 0.0, x)  # noqa: E731
-        for j in np.flatnonzero(cand):
+        for j in _dip_candidates(f[None, :], first)[1]:
             found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1], MARGIN_RESOLUTION_MM)
             if found:
                 first, xb, gb = j, x, g(x)
@@ -236,19 +254,59 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
     return e_lo, e_hi, k_lo, k_hi
 
 
-def _dip_candidates(f: Array, first) -> Array:
-    """Samples (rows x columns) that are a local minimum before the first failing one
+def _dip_candidates(f: Array, first) -> tuple[Array, Array]:
+    """The samples (rows x columns) that are a local minimum before the first failing one
     (``first`` per row) and could dip to zero in a neighbouring cell: with at most the
-    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too)."""
+    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too);
+    their rows and columns."""
     fa, fm, fb = f[:, :-2], f[:, 1:-1], f[:, 2:]
-    cols = np.arange(1, f.shape[1] - 1)
-    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (cols[None, :] + 1 < np.reshape(first, (-1, 1)))
-    out = np.zeros(f.shape, bool)
-    out[:, 1:-1] = cand
-    return out
+    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[1]] < np.reshape(first, (-1, 1)))
+    r, j = np.nonzero(cand)
+    return r, j + 1
 
 
-def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0) -> dict:
+#: Column numbers (read-only).
+_COLUMNS = np.arange(max(UPPER_CELLS, SIDE_CELLS) + 2)
+_COLUMNS.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=None)
+def _xi(n: int) -> Array:
+    """The samples of an arc in ``n`` cells (``xi`` = 0 .. 1), then one just inside its end
+    (read-only: one array per ``n``)."""
+    xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
+    xi.setflags(write=False)
+    return xi
+
+
+def _side_samples(m: _Model, racks: Array) -> tuple[Array, ...]:
+    """The samples of both sides' arcs (0 -> E_hi, then 0 -> E_lo, :data:`SIDE_CELLS`
+    cells) at each of ``racks``, as rows ``2 x racks``: angles, tie-rod margins, travel rates,
+    upper gaps and travels.  The sides' angles are the same at every rack, and so is their
+    upper loop (:func:`~dws_nb.corner.kinematics._upper_pose`): it is prepared once per
+    design and broadcast over the racks, in cache-sized blocks of racks."""
+    up = m.samples.get("sides")
+    if up is None:
+        e_lo, e_hi = m.upper[:2]
+        th = _theta(0.0, np.array([[e_hi], [e_lo]]), _xi(SIDE_CELLS)[None, :])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pose = _upper_pose(V.ARRAY, m, th[:, None, :])  # (side, 1, sample): broadcast over racks
+        up = m.samples["sides"] = (th, pose)
+    th, pose = up
+    nr, ns = racks.size, th.shape[1]
+    step = max(1, SAMPLE_BLOCK // (2 * ns))
+    mt, vz, tr = (np.empty((2, nr, ns)) for _ in range(3))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for lo in range(0, nr, step):
+            sl = slice(lo, min(lo + step, nr))
+            k = _pose(V.ARRAY, m, pose, racks[None, sl, None])
+            mt[:, sl], vz[:, sl], tr[:, sl] = k["margin_t"], k["vWz"], k["W"][2] - m.W0[2]
+    gu = np.broadcast_to(pose["gap_u"], (2, nr, ns)).reshape(2 * nr, ns)
+    return (np.repeat(th, nr, axis=0), mt.reshape(2 * nr, ns), vz.reshape(2 * nr, ns), gu, tr.reshape(2 * nr, ns))
+
+
+def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0,
+         sides: bool = False) -> dict:
     """Per row, where travel stops driving the linkage outwards on the arc ``A -> E``
     (``A`` assembles with the travel rising; at ``E`` the reach ends by ``kind_E`` if not
     before), from ``n + 1`` samples: the end's angle and kind, and the samples (angles,
@@ -257,25 +315,28 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     A sample fails where a loop does not close, the travel rate is not positive, or the
     travel did not rise from the previous sample (then something lies inside that cell: it
     is sampled again, at most :data:`MAX_DEPTH` times deeper; if still nothing is found,
-    the reach ends, conservatively, at the cell's start)."""
+    the reach ends, conservatively, at the cell's start).  ``sides``: the rows are both
+    sides' arcs at each rack (:func:`_side_samples`, ``n`` = :data:`SIDE_CELLS`)."""
     nr = racks.size
-    xi = np.append(np.linspace(0.0, 1.0, n + 1), 1.0 - XI_NEAR_END)
-    th = _theta(A[:, None], E[:, None], xi[None, :])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
-    shape = th.shape
-    mt, vz, gu = (np.reshape(k[key], shape) for key in ("margin_t", "vWz", "gap_u"))
-    tr = np.reshape(k["W"][2], shape) - m.W0[2]
+    xi = _xi(n)
+    if sides:
+        th, mt, vz, gu, tr = _side_samples(m, racks[:nr // 2])
+    else:
+        th = _theta(A[:, None], E[:, None], xi[None, :])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
+        mt, vz, gu = (np.reshape(k[key], th.shape) for key in ("margin_t", "vWz", "gap_u"))
+        tr = np.reshape(k["W"][2], th.shape) - m.W0[2]
     fv = vz * (2.0 * np.abs(E - A)[:, None] * (1.0 - xi[None, :]))
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
     xi = xi[:-1]
     closed = (gu <= CLOSE_TOL_MM) & (mt > 0.0)
     closed[:, n] |= kind_E == _TIE  # an arc ending at a tie-rod toggle: its margin is 0 at E
-    rising = np.ones(shape[:1] + (n + 1,), bool)
-    rising[:, 1:] = (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0
-    ok = closed & (fv > 0.0) & rising
-    first = np.where(ok.all(axis=1), n + 1, np.argmin(ok, axis=1))
+    ok = closed & (fv > 0.0)
+    ok[:, 1:] &= (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0  # the travel rose from the sample before
+    first = np.argmin(ok, axis=1)
+    first[ok[np.arange(nr), first]] = n + 1  # (every sample is fine)
     rows = np.arange(nr)
     fc = np.minimum(first, n)
     kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE, np.where(
@@ -288,8 +349,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     # a loop that opens and closes again (or touches its toggle), or a fold, between two
     # samples before the first failure
     for ck, floor in ((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)):
-        cand = _dip_candidates(val[ck], first)
-        r, j = np.nonzero(cand)
+        r, j = _dip_candidates(val[ck], first)
         if r.size:
             f = val[ck]
             found, x = _batch(m, ck, A[r], E[r], racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
@@ -303,8 +363,9 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     xe = np.ones(nr)
     empty = first == 0
     fc = np.minimum(first, n)
-    for ck in (_TIE, _EXTREMUM, _UPPER):
-        sel = np.flatnonzero((kind == ck) & (first <= n) & ~empty)
+    live = (first <= n) & ~empty
+    for ck in (_TIE, _EXTREMUM, _UPPER) if live.any() else ():
+        sel = np.flatnonzero(live & (kind == ck))
         if not sel.size:
             continue
         args = (m, ck, A[sel], E[sel], racks[sel])
@@ -325,7 +386,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
                        SUB_CELLS, depth + 1)
             hit = sub["kind"] != _CELL
             th_end[cell[hit]], kind[cell[hit]] = sub["theta"][hit], sub["kind"][hit]
-    tie = np.flatnonzero((kind == _TIE) & ~empty & (first <= n))
+    tie = np.flatnonzero(live & (kind == _TIE))
     if tie.size and depth < MAX_DEPTH:
         # near a tie-rod toggle the pose goes like the square root of the distance to it: the
         # travel may turn back (and again) between the last sample and it; sample that stretch
@@ -356,7 +417,7 @@ def _sides(m: _Model, racks: Array) -> dict:
     nr = racks.size
     racks2 = np.concatenate([racks, racks])
     E = np.repeat([e_hi, e_lo], nr)
-    arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n)
+    arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n, sides=True)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
     tr_end, vz_end = _travel_rate(m, th_end, racks2)
     slope_end = np.where(kind == _HALF_TURN, 1.0 / vz_end, np.where(kind == _EXTREMUM, np.nan, 0.0))
@@ -405,16 +466,28 @@ def reach(m: _Model, racks: Array) -> dict:
     increasing theta and travel, clamped to the ends.
     """
     cache = m.reaches
-    missing = [r for r in dict.fromkeys(racks.tolist()) if r not in cache]
+    keys = racks.tolist()
+    unique = list(dict.fromkeys(keys))
+    missing = [r for r in unique if r not in cache]
+    if not missing:
+        got = [cache[r] for r in keys]
+        return {k: np.array([g[k] for g in got]) for k in _ROW_KEYS}
+    cached = [r for r in unique if r in cache]
+    blocks = [_compute(m, np.array(missing[lo:lo + RACK_BLOCK])) for lo in range(0, len(missing), RACK_BLOCK)]
+    parts = blocks + ([{k: np.array([cache[r][k] for r in cached]) for k in _ROW_KEYS}] if cached else [])
+    if len(parts) == 1 and len(keys) == len(missing):  # distinct new racks, one block: its rows, in order
+        out = parts[0]
+    else:
+        where = {r: i for i, r in enumerate(missing + cached)}
+        sel = np.array([where[r] for r in keys], dtype=np.intp)
+        out = {k: np.concatenate([p[k] for p in parts])[sel] for k in _ROW_KEYS}
+    # cache the new racks' rows, at most CACHE_RACKS of them (the cache is emptied when full)
     if len(cache) + len(missing) > CACHE_RACKS:
         cache.clear()
-    for lo in range(0, len(missing), RACK_BLOCK):
-        block = np.array(missing[lo:lo + RACK_BLOCK])
-        rows = _compute(m, block)
-        for i, r in enumerate(block.tolist()):
+    for b, rows in enumerate(blocks[:-(-CACHE_RACKS // RACK_BLOCK)]):
+        for i, r in enumerate(missing[b * RACK_BLOCK:min((b + 1) * RACK_BLOCK, CACHE_RACKS)]):
             cache[r] = {k: rows[k][i] for k in _ROW_KEYS}
-    got = [cache[r] for r in racks.tolist()]
-    return {k: np.array([g[k] for g in got]) for k in _ROW_KEYS}
+    return out
 
 
 def reach_at(m: _Model, rack: float) -> dict:

@@ -122,16 +122,18 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
     vz = k["vWz"]
     rising = o.and_(feas, vz > MIN_TRAVEL_RATE_MM_PER_RAD)
     newton = x - o.div(f, o.where(rising, vz, 0.0), math.nan)
-    sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
-    u = o.sqrt(abs(toggle - x))
-    u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
-    newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
-    # next to a fold (its travel ``fold``) the travel goes like the square of the distance to
-    # it: Newton on sqrt|fold - travel|, which is smooth there
-    d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
-    d_t = abs(fold - target_z)
-    step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
-    newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
+    if o.any(toggle == toggle):  # (most cells touch no end of the reach: skipped when none does)
+        sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
+        u = o.sqrt(abs(toggle - x))
+        u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
+        newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
+    if o.any(fold == fold):
+        # next to a fold (its travel ``fold``) the travel goes like the square of the distance
+        # to it: Newton on sqrt|fold - travel|, which is smooth there
+        d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
+        d_t = abs(fold - target_z)
+        step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
+        newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
     steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
     met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
     polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM, newton == newton), newton, x)
@@ -199,13 +201,14 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     if n == 0:
         return _info_out(np.zeros(0, np.int8), *(np.zeros(0),) * 3) | {"theta": np.zeros(0), "theta_met": np.zeros(0),
                                                                           "converged": np.zeros(0, bool)}, None
-    if rack[0] == rack.min() == rack.max():  # one rack (a travel sweep): no sort
-        uniq, inv = rack[:1], np.zeros(n, np.intp)
+    one = rack[0] == rack.min() == rack.max()  # one rack (a travel sweep): its row, per element by broadcasting
+    if one:
+        R = reach_at(m, float(rack[0]))
     else:
         uniq, inv = np.unique(rack, return_inverse=True)
-    Rr = reach(m, uniq)
-    R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
-                                       "empty", "empty_kind", "gap0")}
+        Rr = reach(m, uniq)
+        R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
+                                           "empty", "empty_kind", "gap0")}
     out, fail, reach_t, limit = _out_of_reach(o, travel, R)
     info = {"theta": np.full(n, np.nan), "theta_met": np.full(n, np.nan), "converged": np.zeros(n, bool),
             "fail": np.where(out, fail, _NONE).astype(np.int8), "reach": np.where(out, reach_t, np.nan),
@@ -213,11 +216,15 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
     idx = np.flatnonzero(~out)
     if not idx.size:
         return info, None
-    KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
-    row, t, r = inv[idx], travel[idx], rack[idx]
-    if uniq.size == 1:
-        lo = np.searchsorted(KT[0], t, side="right") - 1
+    t, r = travel[idx], rack[idx]
+    if one:
+        KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
+        c = np.clip(np.searchsorted(KT, t, side="right") - 1, 0, KT.size - 2)
+        at = lambda K, j: K[j]  # noqa: E731
+        R_in = R
     else:
+        KT, KTh, KS = Rr["knot_travel"], Rr["knot_theta"], Rr["knot_slope"]
+        row = inv[idx]
         lo, hi = np.zeros(idx.size, np.intp), np.full(idx.size, KT.shape[1] - 1)
         while True:  # per element, the sample cell of its target: KT[lo] <= t < KT[hi]
             wide = hi - lo > 1
@@ -226,11 +233,12 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
             mid = (lo + hi) // 2
             go = KT[row, mid] <= t
             lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
-    c = np.clip(lo, 0, KT.shape[1] - 2)
-    a, b = KTh[row, c], KTh[row, c + 1]
-    x = _guess(o, t, KT[row, c], KT[row, c + 1], a, b, KS[row, c], KS[row, c + 1])
-    ends = _ends(o, {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo",
-                                                  "travel_hi")}, a, b, m.W0[2])
+        c = np.clip(lo, 0, KT.shape[1] - 2)
+        at = lambda K, j: K[row, j]  # noqa: E731
+        R_in = {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo", "travel_hi")}
+    a, b = at(KTh, c), at(KTh, c + 1)
+    x = _guess(o, t, at(KT, c), at(KT, c + 1), a, b, at(KS, c), at(KS, c + 1))
+    ends = _ends(o, R_in, a, b, m.W0[2])
     return info, _iterate(m, info, idx, t, r, x, a, b, ends, steps)
 
 
@@ -332,9 +340,16 @@ def solve(design: Design, travel_mm: ArrayLike = 0.0, rack_mm: ArrayLike = 0.0) 
         return _solve_scalar(m, float(t), float(r))
     tf = np.ascontiguousarray(np.broadcast_to(t, shape), dtype=np.float64).reshape(-1)
     rf = np.ascontiguousarray(np.broadcast_to(r, shape), dtype=np.float64).reshape(-1)
+    return solve_flat(m, tf, rf, shape)
+
+
+def solve_flat(m: _Model, travel: Array, rack: Array, shape: tuple | None = None) -> CornerPose:
+    """:func:`solve` on inputs already checked: the prepared model, ``travel`` and ``rack``
+    contiguous float64 1-D arrays of one size (finite, as :func:`inputs` gives them), the
+    result in ``shape`` (default: theirs)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        parts = [_solve_array(m, tf[s], rf[s]) for s in _blocks(tf.size)]
-    return _join(m, parts, tf, rf, shape)
+        parts = [_solve_array(m, travel[s], rack[s]) for s in _blocks(travel.size)]
+    return _join(m, parts, travel, rack, travel.shape if shape is None else shape)
 
 
 def solve_lca_angle(design: Design, lca_angle_rad: ArrayLike, rack_mm: ArrayLike = 0.0) -> CornerPose:
