@@ -105,7 +105,6 @@ class HardpointExplorer:
                              "Wheel-centre vertical displacement from design, + = bump (mm); design: 0", looks)
         self.rack = slider("rack_mm", "rack", 0.0, *RACK_RANGE_MM, 0.5, ".1f",
                            "tie_inner displacement along y from design, + = towards +y (left) (mm); design: 0", looks)
-        self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
         self.point = tagged(w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint",
                                        style={"description_width": "70px"}, layout=w.Layout(width="100%")),
                             "dws-nudge-point")
@@ -137,6 +136,8 @@ class HardpointExplorer:
 
         self.travel.observe(lambda _: self.update(), names="value")
         self.rack.observe(lambda _: self.update(), names="value")
+        # the play heads follow the sliders after the controller ran (their messages go last)
+        self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
         self.preset.observe(self._on_preset, names="value")
         self.reload.on_click(lambda _: self._load_preset(self._preset_name))
         self.upload.observe(self._on_upload, names="value")
@@ -338,26 +339,42 @@ class HardpointExplorer:
         self.scene.set_overlay("rc", [[C, rc]], [rc])
 
     def _update_curves(self) -> None:
+        """The markers to the pose; a chart recomputed when what it depends on changed (the
+        curves over travel on design and rack, those over rack on design and travel).
+
+        What a student watches goes first (the front-end handles messages in order): the
+        marker of a chart that stays, then a chart recomputed, the download links (a
+        sweep's CSV, tens of kB) last."""
         travel, rack = self.pose()
-        if (self._version, rack) != self._travel_key:  # the curves over travel depend on design and rack
+        travel_stale = (self._version, rack) != self._travel_key
+        rack_stale = (self._version, travel) != self._rack_key
+        if not travel_stale:
+            _set_marker(self.lines_travel[0], self.mark_travel, travel)
+        if not rack_stale:
+            _set_marker(self.lines_rack[0], self.mark_rack, rack)
+        if rack_stale:
+            r = np.linspace(*RACK_RANGE_MM, CURVE_POINTS)
+            _set_lines(self.lines_rack, r, sweep(self.design, travel_mm=travel, rack_mm=r))
+            _set_marker(self.lines_rack[0], self.mark_rack, rack)
+            self._rack_key = (self._version, travel)
+        if travel_stale:
             t = np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS)
             table = sweep(self.design, travel_mm=t, rack_mm=rack)
             _set_lines(self.lines_travel, t, table)
+            _set_marker(self.lines_travel[0], self.mark_travel, travel)
+            self._travel_key = (self._version, rack)
             self.downloads.value = (
                 _download_link(table.to_csv(), "sweep.csv", "text/csv", "Download sweep (CSV)")
                 + _download_link(D.design_json(self.design), "design.json", "application/json",
                                  "Download design (JSON)"))
-            self._travel_key = (self._version, rack)
-        if (self._version, travel) != self._rack_key:  # and those over rack on design and travel
-            r = np.linspace(*RACK_RANGE_MM, CURVE_POINTS)
-            _set_lines(self.lines_rack, r, sweep(self.design, travel_mm=travel, rack_mm=r))
-            self._rack_key = (self._version, travel)
-        for (lines, _), marker, x in ((self.lines_travel, self.mark_travel, travel),
-                                      (self.lines_rack, self.mark_rack, rack)):
-            y = np.asarray(lines.y, dtype=float)
-            lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if np.isfinite(y).any() else (-1.0, 1.0)
-            with marker.hold_sync():
-                marker.x, marker.y = [x, x], [lo, hi]
+
+
+def _set_marker(angles: bq.Lines, marker: bq.Lines, x: float) -> None:
+    """The dashed vertical line at ``x`` over the height of the chart's angle curves."""
+    y = np.asarray(angles.y, dtype=float)
+    lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if np.isfinite(y).any() else (-1.0, 1.0)
+    with marker.hold_sync():
+        marker.x, marker.y = [x, x], [lo, hi]
 
 
 def _set_lines(marks: tuple[bq.Lines, bq.Lines], x: np.ndarray, table) -> None:

@@ -71,8 +71,6 @@ class PaperExplorer:
         self.rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2", looks)
                      for p in paper.PARAMETERS}
         self.sections = grouped(self.rows, looks)
-        self.play = PlayControl(self.sliders["beta"], "beta")
-        self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button = tagged(w.Button(description="Reset all to Table 2",
                                             tooltip="Put every slider back to the paper's Table 2 baseline",
                                             layout=w.Layout(width="auto")), "dws-reset")
@@ -108,6 +106,10 @@ class PaperExplorer:
 
         for s in self.sliders.values():
             s.observe(self._on_slider, names="value")
+        # the play head follows the slider after the controller ran: its message goes after the
+        # readout and the scene (the front-end handles messages in order)
+        self.play = PlayControl(self.sliders["beta"], "beta")
+        self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button.on_click(lambda _: self.reset())
         self.view_buttons.observe(lambda ch: self.scene.view(ch["new"]), names="value")
         self.solution_picker.observe(self._on_pick, names="value")
