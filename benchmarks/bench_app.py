@@ -16,16 +16,25 @@ their targets, asserts nothing.
   and whether the final state equals a fresh solve;
 - a random soak (keyboard steps on random sliders): whether the page answers after it and
   shows a fresh solve's numbers.
+
+    python benchmarks/bench_app.py --record-preload
+
+records the scripts a cold page asks for (served without preload links) into the list that
+``dws-nb serve`` preloads (``dws_nb.cli.PRELOAD_LIST``); run it after an upgrade of Voila or
+of a widget library (``tests/test_ui.py`` says when the list no longer matches).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from dws_nb.cli import PRELOAD_LIST
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from app_harness import (browser, drag_slider, fresh_solve_mismatch, open_app, playwright_session,  # noqa: E402
@@ -89,11 +98,33 @@ def soak(page, moves: int) -> tuple[float, bool]:
     return time.perf_counter() - t0, fresh_solve_mismatch(page) == ""
 
 
+#: The scripts of a page (resource timing), as paths under the server's root with their query.
+SCRIPTS = """(root) => performance.getEntriesByType('resource').filter(e => e.initiatorType === 'script')
+  .map(e => e.name.slice(root.length)).filter(p => p.startsWith('voila/static/') || p.startsWith('voila/labextensions/'))"""
+
+
+def record_preload() -> None:
+    PRELOAD_LIST.write_text('{"scripts": []}\n')  # a page without preload links asks for each script itself
+    with voila_server() as (url, log), playwright_session() as pw:
+        wait_for_pool(log)
+        with browser(1440, 900, pw=pw) as ctx:
+            page = ctx.pages[0] if ctx.pages else ctx.new_page()
+            open_app(page, url)
+            page.wait_for_timeout(3000)  # the chunks a first view asks for after it is drawn
+            scripts = page.evaluate(SCRIPTS, url)
+    PRELOAD_LIST.write_text(json.dumps({"scripts": scripts}, indent=0) + "\n")
+    print(f"{len(scripts)} scripts written to {PRELOAD_LIST}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--soak", type=int, default=1000)
+    ap.add_argument("--record-preload", action="store_true", help="record the scripts to preload, then stop")
     args = ap.parse_args()
+    if args.record_preload:
+        record_preload()
+        return
     with voila_server() as (url, log), playwright_session() as pw:
         wait_for_pool(log)
         time.sleep(3)  # the pool's kernel has run the notebook

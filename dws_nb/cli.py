@@ -42,6 +42,12 @@ SERVE_CULL_INTERVAL_S = 30
 #: Voila-preview button and code highlighting have nothing to do on it): fewer scripts to load.
 SERVE_SKIP_EXTENSIONS = ("@jupyter-notebook/lab-extension", "@voila-dashboards/jupyterlab-preview",
                          "jupyterlab_pygments")
+#: Scripts the app's page asks for (paths under the server's root), recorded from a cold page
+#: of the installed front-end by ``python benchmarks/bench_app.py --record-preload``: the page
+#: template has the browser fetch them all at once (preload links).
+PRELOAD_LIST = UI_DIR / "jupyter" / "voila" / "templates" / "dws" / "preload.json"
+#: The ipywidgets setting (environment) for a kernel to echo each value a page sends.
+WIDGETS_ECHO = "JUPYTER_WIDGETS_ECHO"
 #: The most rows one sweep may have.
 MAX_SWEEP_ROWS = 1_000_000
 
@@ -303,13 +309,34 @@ def explorer_notebook(path: str | None = None) -> Path:
     return candidate
 
 
+def preload_scripts(listing: Path = PRELOAD_LIST) -> list[str]:
+    """The recorded scripts this installation serves: each names one of Voila's own static
+    files or a file of an installed lab extension; one of another version is left out, so a
+    stale list costs speed, never a failed request."""
+    from jupyter_core.paths import jupyter_path  # noqa: PLC0415  (the app's stack: only to serve)
+
+    roots = {"voila/static/": [Path(d, "voila", "templates", "base", "static") for d in jupyter_path()],
+             "voila/labextensions/": [Path(d, *sub) for d in jupyter_path()
+                                      for sub in (("labextensions",), ("voila", "labextensions"))]}
+    kept = []
+    for src in json.loads(listing.read_text())["scripts"]:
+        path = src.partition("?")[0]
+        for prefix, dirs in roots.items():
+            if path.startswith(prefix) and any((d / path[len(prefix):]).is_file() for d in dirs):
+                kept.append(src)
+                break
+    return kept
+
+
 def serve_command(nb: Path, args) -> tuple[list[str], dict[str, str]]:
     """The Voila command line and environment of ``dws-nb serve``.
 
     Pre-heated kernels (Voila's pool: the notebook already ran when a page arrives), the
-    kernels of closed pages culled after ``--cull-idle`` seconds, and the ``dws`` page
+    kernels of closed pages culled after ``--cull-idle`` seconds, kernels that do not echo a
+    page's values back to it (one page per kernel), and the ``dws`` page
     template shipped in the package (Voila's lab page without its icon-font CDN links, so a
-    page loads nothing from the internet).
+    page loads nothing from the internet, and with a preload link for each script the page
+    will ask for: :func:`preload_scripts`).
     """
     if args.pool_size < 0:
         raise UsageError(f"--pool-size must be >= 0, got {args.pool_size}")
@@ -324,8 +351,12 @@ def serve_command(nb: Path, args) -> tuple[list[str], dict[str, str]]:
            f"--MappingKernelManager.cull_idle_timeout={args.cull_idle:g}",
            f"--MappingKernelManager.cull_interval={interval}",
            "--MappingKernelManager.cull_connected=False",
+           f"--VoilaConfiguration.resources={json.dumps({'preload': preload_scripts()})}",
            *(f"--VoilaConfiguration.extension_denylist={name}" for name in SERVE_SKIP_EXTENSIONS)]
     env = dict(os.environ)
+    # one page per kernel: the kernel need not echo every value the page sends back to it
+    # (ipywidgets 8 does that for several pages sharing a kernel), one message less per move
+    env[WIDGETS_ECHO] = "0"
     env["JUPYTER_PATH"] = os.pathsep.join(p for p in (str(UI_DIR / "jupyter"), env.get("JUPYTER_PATH", "")) if p)
     return cmd, env
 

@@ -625,6 +625,24 @@ def test_serve_preheats_culls_and_uses_the_offline_template():
     assert cli.main(["serve", "--notebook", "/nowhere.ipynb"]) == 2
 
 
+def test_serve_preloads_the_scripts_the_page_asks_for(tmp_path):
+    """The recorded scripts are files of this installation (after an upgrade of Voila or a
+    widget library, record them again: ``python benchmarks/bench_app.py --record-preload``),
+    they reach the page template, and a script of another version is left out, not asked for."""
+    recorded = json.loads(cli.PRELOAD_LIST.read_text())["scripts"]
+    assert recorded and cli.preload_scripts() == recorded, "stale list: run benchmarks/bench_app.py --record-preload"
+    assert any(s.startswith("voila/labextensions/jupyter-threejs/") for s in recorded)
+    cmd, env = cli.serve_command(cli.explorer_notebook(), cli._parser().parse_args(["serve"]))
+    resources = next(c for c in cmd if c.startswith("--VoilaConfiguration.resources="))
+    assert json.loads(resources.partition("=")[2]) == {"preload": recorded}
+    template = Path(env["JUPYTER_PATH"].split(":")[0]) / "voila" / "templates" / "dws" / "index.html.j2"
+    assert "resources.preload" in template.read_text() and "index.css" not in template.read_text().split("#}")[-1]
+    other = tmp_path / "preload.json"
+    other.write_text(json.dumps({"scripts": ["voila/static/0000.voila.js", "voila/labextensions/nowhere/static/1.js",
+                                             recorded[0]]}))
+    assert cli.preload_scripts(other) == [recorded[0]]
+
+
 def test_the_wheel_ships_the_notebook_and_template(tmp_path):
     """``pip install dws_nb[app]`` then ``dws-nb serve`` outside the repository: the wheel
     holds the notebook and the page template, and the installed cli finds them."""
