@@ -132,8 +132,10 @@ class PaperExplorer:
         xs = bq.LinearScale(min=-math.pi, max=math.pi)
         ys = bq.LinearScale(min=-math.pi, max=math.pi)
         shade_scale = bq.LinearScale(min=0.0, max=1.0)
-        self.shade = bq.Bars(x=CURVE_BETA, y=np.zeros_like(CURVE_BETA), scales={"x": xs, "y": shade_scale},
-                             colors=["#f3c4c4"], opacities=[0.6], padding=0.0, stroke_width=0)
+        # one filled step line (one SVG path, not a bar per sample): a sample's value holds up to the next one
+        self.shade = bq.Lines(x=CURVE_BETA, y=np.zeros_like(CURVE_BETA), scales={"x": xs, "y": shade_scale},
+                              colors=["#f3c4c4"], fill="bottom", fill_colors=["#f3c4c4"], fill_opacities=[0.6],
+                              stroke_width=0, interpolation="step-after")
         self.curves = bq.Lines(x=CURVE_BETA, y=np.full((6, CURVE_BETA.size), np.nan), scales={"x": xs, "y": ys},
                                colors=CURVE_COLORS, labels=list(paper.UNKNOWNS))
         self.reference = bq.Lines(x=CURVE_BETA, y=np.zeros((6, CURVE_BETA.size)), scales={"x": xs, "y": ys},
