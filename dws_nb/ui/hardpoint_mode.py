@@ -132,6 +132,8 @@ class HardpointExplorer:
         self._filling = False
         self._version = 0  # bumped with every new design; the curves' cache keys use it
         self._travel_key = self._rack_key = None
+        self._travel_table = (None, None)  # (key, the sweep over travel at that design and rack)
+        self._downloads_key = None  # the design and rack of the download links
         self._fill_coords()
 
         self.travel.observe(lambda _: self.update(), names="value")
@@ -151,6 +153,7 @@ class HardpointExplorer:
         self._preset_name = preset
         self._solved: tuple | None = None
         self.panels = tagged(w.Tab(children=[self.curves_panel], titles=("Curves",)), "dws-panels")
+        self._curves = WhenShown(self.panels, 0, self._update_curves)  # no chart work while another panel is shown
         self.tornado = TornadoPanel(lambda: self.design, self.pose, self.select_coordinate)
         self.optimiser = OptimisePanel(lambda: self.design, lambda d: self.set_design(d, OPTIMISED))
         self._sensitivity = WhenShown(self.panels, self.add_panel("Sensitivity", self.tornado.widget),
@@ -248,6 +251,7 @@ class HardpointExplorer:
     def pin(self, on: bool) -> None:
         """Pin (or unpin) the pose and curves on screen as the reference to compare with."""
         self.scene.pin(on)
+        self._update_curves()  # the live curves up to date, even while their panel is hidden
         for live, ref in ((self.lines_travel, self.ref_travel), (self.lines_rack, self.ref_rack)):
             for a, b in zip(live, ref):
                 with b.hold_sync():
@@ -321,8 +325,9 @@ class HardpointExplorer:
             if pose.ok:
                 self.scene.show(pose.points, tyre=self._tyre(pose))
                 self._overlays(pose, met)
-            self._update_curves()
+            self._curves()
             self._sensitivity()
+            self._update_downloads()
             self._solved = (self._version, travel, rack)
         except Exception:  # the UI boundary: keep the app alive and say what happened
             self.status.value = status_html("error", "internal error, the app keeps running: "
@@ -338,13 +343,21 @@ class HardpointExplorer:
         self.scene.set_overlay("ic", [[C, fvic], [C, svic]], [fvic, svic])
         self.scene.set_overlay("rc", [[C, rc]], [rc])
 
+    def _sweep_over_travel(self):
+        """The sweep over travel at the current rack (the curves over travel and the CSV
+        download), computed once per design and rack."""
+        key = (self._version, float(self.rack.value))
+        if self._travel_table[0] != key:
+            t = np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS)
+            self._travel_table = (key, sweep(self.design, travel_mm=t, rack_mm=key[1]))
+        return self._travel_table[1]
+
     def _update_curves(self) -> None:
         """The markers to the pose; a chart recomputed when what it depends on changed (the
         curves over travel on design and rack, those over rack on design and travel).
 
         What a student watches goes first (the front-end handles messages in order): the
-        marker of a chart that stays, then a chart recomputed, the download links (a
-        sweep's CSV, tens of kB) last."""
+        marker of a chart that stays, then a chart recomputed."""
         travel, rack = self.pose()
         travel_stale = (self._version, rack) != self._travel_key
         rack_stale = (self._version, travel) != self._rack_key
@@ -358,15 +371,19 @@ class HardpointExplorer:
             _set_marker(self.lines_rack[0], self.mark_rack, rack)
             self._rack_key = (self._version, travel)
         if travel_stale:
-            t = np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS)
-            table = sweep(self.design, travel_mm=t, rack_mm=rack)
-            _set_lines(self.lines_travel, t, table)
+            _set_lines(self.lines_travel, np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS), self._sweep_over_travel())
             _set_marker(self.lines_travel[0], self.mark_travel, travel)
             self._travel_key = (self._version, rack)
-            self.downloads.value = (
-                _download_link(table.to_csv(), "sweep.csv", "text/csv", "Download sweep (CSV)")
-                + _download_link(D.design_json(self.design), "design.json", "application/json",
-                                 "Download design (JSON)"))
+
+    def _update_downloads(self) -> None:
+        """The download links (a sweep's CSV, tens of kB: sent last) for the design and rack."""
+        table = self._sweep_over_travel()
+        if self._downloads_key == self._travel_table[0]:
+            return
+        self.downloads.value = (_download_link(table.to_csv(), "sweep.csv", "text/csv", "Download sweep (CSV)")
+                                + _download_link(D.design_json(self.design), "design.json", "application/json",
+                                                 "Download design (JSON)"))
+        self._downloads_key = self._travel_table[0]
 
 
 def _set_marker(angles: bq.Lines, marker: bq.Lines, x: float) -> None:
