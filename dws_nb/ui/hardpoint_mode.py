@@ -1,10 +1,12 @@
 """Hardpoint mode: a design in mm, travel and rack sliders, the wheel, every output, curves.
 
 One controller again: (design, travel, rack) -> :func:`dws_nb.corner.solve.solve` ->
-:func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; curves over travel and
-rack are recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes.
+:func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; the curves over travel are
+recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes, those over
+rack when the design or the travel does.
 
-Analysis panels sit in a tab strip under the view (``self.panels``): the curves, the
+Analysis panels sit in a tab strip under the view (``self.panels``): the curves (worked on
+only while their tab is shown; they catch up when it is opened again), the
 sensitivity tornado (:class:`~dws_nb.ui.tornado.TornadoPanel`, recomputed after a change
 only while its tab is shown; a click on a bar selects that coordinate in the nudge boxes)
 and the optimiser (:class:`~dws_nb.ui.optimise_panel.OptimisePanel`, Apply goes through
