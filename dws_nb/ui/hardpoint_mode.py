@@ -1,10 +1,12 @@
 """Hardpoint mode: a design in mm, travel and rack sliders, the wheel, every output, curves.
 
 One controller again: (design, travel, rack) -> :func:`dws_nb.corner.solve.solve` ->
-:func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; curves over travel and
-rack are recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes.
+:func:`dws_nb.corner.metrics.compute` -> scene, outputs table, status; the curves over travel are
+recomputed (one :func:`dws_nb.sweep`) only when the design or the rack changes, those over
+rack when the design or the travel does.
 
-Analysis panels sit in a tab strip under the view (``self.panels``): the curves, the
+Analysis panels sit in a tab strip under the view (``self.panels``): the curves (worked on
+only while their tab is shown; they catch up when it is opened again), the
 sensitivity tornado (:class:`~dws_nb.ui.tornado.TornadoPanel`, recomputed after a change
 only while its tab is shown; a click on a bar selects that coordinate in the nudge boxes)
 and the optimiser (:class:`~dws_nb.ui.optimise_panel.OptimisePanel`, Apply goes through
@@ -105,7 +107,6 @@ class HardpointExplorer:
                              "Wheel-centre vertical displacement from design, + = bump (mm); design: 0", looks)
         self.rack = slider("rack_mm", "rack", 0.0, *RACK_RANGE_MM, 0.5, ".1f",
                            "tie_inner displacement along y from design, + = towards +y (left) (mm); design: 0", looks)
-        self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
         self.point = tagged(w.Dropdown(options=list(D.POINT_NAMES), value="tie_inner", description="Hardpoint",
                                        style={"description_width": "70px"}, layout=w.Layout(width="100%")),
                             "dws-nudge-point")
@@ -133,10 +134,14 @@ class HardpointExplorer:
         self._filling = False
         self._version = 0  # bumped with every new design; the curves' cache keys use it
         self._travel_key = self._rack_key = None
+        self._travel_table = (None, None)  # (key, the sweep over travel at that design and rack)
+        self._downloads_key = None  # the design and rack of the download links
         self._fill_coords()
 
         self.travel.observe(lambda _: self.update(), names="value")
         self.rack.observe(lambda _: self.update(), names="value")
+        # the play heads follow the sliders after the controller ran (their messages go last)
+        self.plays = {"travel_mm": PlayControl(self.travel, "travel_mm"), "rack_mm": PlayControl(self.rack, "rack_mm")}
         self.preset.observe(self._on_preset, names="value")
         self.reload.on_click(lambda _: self._load_preset(self._preset_name))
         self.upload.observe(self._on_upload, names="value")
@@ -150,6 +155,7 @@ class HardpointExplorer:
         self._preset_name = preset
         self._solved: tuple | None = None
         self.panels = tagged(w.Tab(children=[self.curves_panel], titles=("Curves",)), "dws-panels")
+        self._curves = WhenShown(self.panels, 0, self._update_curves)  # no chart work while another panel is shown
         self.tornado = TornadoPanel(lambda: self.design, self.pose, self.select_coordinate)
         self.optimiser = OptimisePanel(lambda: self.design, lambda d: self.set_design(d, OPTIMISED))
         self._sensitivity = WhenShown(self.panels, self.add_panel("Sensitivity", self.tornado.widget),
@@ -247,6 +253,7 @@ class HardpointExplorer:
     def pin(self, on: bool) -> None:
         """Pin (or unpin) the pose and curves on screen as the reference to compare with."""
         self.scene.pin(on)
+        self._update_curves()  # the live curves up to date, even while their panel is hidden
         for live, ref in ((self.lines_travel, self.ref_travel), (self.lines_rack, self.ref_rack)):
             for a, b in zip(live, ref):
                 with b.hold_sync():
@@ -320,8 +327,9 @@ class HardpointExplorer:
             if pose.ok:
                 self.scene.show(pose.points, tyre=self._tyre(pose))
                 self._overlays(pose, met)
-            self._update_curves()
+            self._curves()
             self._sensitivity()
+            self._update_downloads()
             self._solved = (self._version, travel, rack)
         except Exception:  # the UI boundary: keep the app alive and say what happened
             self.status.value = status_html("error", "internal error, the app keeps running: "
@@ -337,27 +345,55 @@ class HardpointExplorer:
         self.scene.set_overlay("ic", [[C, fvic], [C, svic]], [fvic, svic])
         self.scene.set_overlay("rc", [[C, rc]], [rc])
 
-    def _update_curves(self) -> None:
-        travel, rack = self.pose()
-        if (self._version, rack) != self._travel_key:  # the curves over travel depend on design and rack
+    def _sweep_over_travel(self):
+        """The sweep over travel at the current rack (the curves over travel and the CSV
+        download), computed once per design and rack."""
+        key = (self._version, float(self.rack.value))
+        if self._travel_table[0] != key:
             t = np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS)
-            table = sweep(self.design, travel_mm=t, rack_mm=rack)
-            _set_lines(self.lines_travel, t, table)
-            self.downloads.value = (
-                _download_link(table.to_csv(), "sweep.csv", "text/csv", "Download sweep (CSV)")
-                + _download_link(D.design_json(self.design), "design.json", "application/json",
-                                 "Download design (JSON)"))
-            self._travel_key = (self._version, rack)
-        if (self._version, travel) != self._rack_key:  # and those over rack on design and travel
+            self._travel_table = (key, sweep(self.design, travel_mm=t, rack_mm=key[1]))
+        return self._travel_table[1]
+
+    def _update_curves(self) -> None:
+        """The markers to the pose; a chart recomputed when what it depends on changed (the
+        curves over travel on design and rack, those over rack on design and travel).
+
+        What a student watches goes first (the front-end handles messages in order): the
+        marker of a chart that stays, then a chart recomputed."""
+        travel, rack = self.pose()
+        travel_stale = (self._version, rack) != self._travel_key
+        rack_stale = (self._version, travel) != self._rack_key
+        if not travel_stale:
+            _set_marker(self.lines_travel[0], self.mark_travel, travel)
+        if not rack_stale:
+            _set_marker(self.lines_rack[0], self.mark_rack, rack)
+        if rack_stale:
             r = np.linspace(*RACK_RANGE_MM, CURVE_POINTS)
             _set_lines(self.lines_rack, r, sweep(self.design, travel_mm=travel, rack_mm=r))
+            _set_marker(self.lines_rack[0], self.mark_rack, rack)
             self._rack_key = (self._version, travel)
-        for (lines, _), marker, x in ((self.lines_travel, self.mark_travel, travel),
-                                      (self.lines_rack, self.mark_rack, rack)):
-            y = np.asarray(lines.y, dtype=float)
-            lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if np.isfinite(y).any() else (-1.0, 1.0)
-            with marker.hold_sync():
-                marker.x, marker.y = [x, x], [lo, hi]
+        if travel_stale:
+            _set_lines(self.lines_travel, np.linspace(*TRAVEL_RANGE_MM, CURVE_POINTS), self._sweep_over_travel())
+            _set_marker(self.lines_travel[0], self.mark_travel, travel)
+            self._travel_key = (self._version, rack)
+
+    def _update_downloads(self) -> None:
+        """The download links (a sweep's CSV, tens of kB: sent last) for the design and rack."""
+        table = self._sweep_over_travel()
+        if self._downloads_key == self._travel_table[0]:
+            return
+        self.downloads.value = (_download_link(table.to_csv(), "sweep.csv", "text/csv", "Download sweep (CSV)")
+                                + _download_link(D.design_json(self.design), "design.json", "application/json",
+                                                 "Download design (JSON)"))
+        self._downloads_key = self._travel_table[0]
+
+
+def _set_marker(angles: bq.Lines, marker: bq.Lines, x: float) -> None:
+    """The dashed vertical line at ``x`` over the height of the chart's angle curves."""
+    y = np.asarray(angles.y, dtype=float)
+    lo, hi = (float(np.nanmin(y)), float(np.nanmax(y))) if np.isfinite(y).any() else (-1.0, 1.0)
+    with marker.hold_sync():
+        marker.x, marker.y = [x, x], [lo, hi]
 
 
 def _set_lines(marks: tuple[bq.Lines, bq.Lines], x: np.ndarray, table) -> None:

@@ -71,8 +71,6 @@ class PaperExplorer:
         self.rows = {p.name: slider_row(self.sliders[p.name], p.baseline, "Table 2", looks)
                      for p in paper.PARAMETERS}
         self.sections = grouped(self.rows, looks)
-        self.play = PlayControl(self.sliders["beta"], "beta")
-        self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button = tagged(w.Button(description="Reset all to Table 2",
                                             tooltip="Put every slider back to the paper's Table 2 baseline",
                                             layout=w.Layout(width="auto")), "dws-reset")
@@ -108,6 +106,10 @@ class PaperExplorer:
 
         for s in self.sliders.values():
             s.observe(self._on_slider, names="value")
+        # the play head follows the slider after the controller ran: its message goes after the
+        # readout and the scene (the front-end handles messages in order)
+        self.play = PlayControl(self.sliders["beta"], "beta")
+        self.sections[0].body.children = (*self.sections[0].body.children, self.play.widget)
         self.reset_button.on_click(lambda _: self.reset())
         self.view_buttons.observe(lambda ch: self.scene.view(ch["new"]), names="value")
         self.solution_picker.observe(self._on_pick, names="value")
@@ -130,8 +132,10 @@ class PaperExplorer:
         xs = bq.LinearScale(min=-math.pi, max=math.pi)
         ys = bq.LinearScale(min=-math.pi, max=math.pi)
         shade_scale = bq.LinearScale(min=0.0, max=1.0)
-        self.shade = bq.Bars(x=CURVE_BETA, y=np.zeros_like(CURVE_BETA), scales={"x": xs, "y": shade_scale},
-                             colors=["#f3c4c4"], opacities=[0.6], padding=0.0, stroke_width=0)
+        # one filled step line (one SVG path, not a bar per sample): a sample's value holds up to the next one
+        self.shade = bq.Lines(x=CURVE_BETA, y=np.zeros_like(CURVE_BETA), scales={"x": xs, "y": shade_scale},
+                              colors=["#f3c4c4"], fill="bottom", fill_colors=["#f3c4c4"], fill_opacities=[0.6],
+                              stroke_width=0, interpolation="step-after")
         self.curves = bq.Lines(x=CURVE_BETA, y=np.full((6, CURVE_BETA.size), np.nan), scales={"x": xs, "y": ys},
                                colors=CURVE_COLORS, labels=list(paper.UNKNOWNS))
         self.reference = bq.Lines(x=CURVE_BETA, y=np.zeros((6, CURVE_BETA.size)), scales={"x": xs, "y": ys},
