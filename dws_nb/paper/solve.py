@@ -1,20 +1,20 @@
 """``solve_paper``: the paper's six constraint equations solved exactly inside ``cons``.
 
 One parameter set runs the kernel on Python floats; arrays run it in cache-sized
-blocks on every core.  :func:`track_paper` and :func:`sweep_paper` follow one branch
-over a sequence of ``beta`` by continuity.
+blocks on every core (worker processes, see :mod:`dws_nb._parallel`).  :func:`track_paper`
+and :func:`sweep_paper` follow one branch over a sequence of ``beta`` by continuity.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 from typing import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
+from .._parallel import can_fork, run_blocks, shared_empty
 from .kernel import _candidates, _kernel, _solve
 from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
@@ -73,21 +73,29 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     )
 
 
-#: Threads that solve blocks in parallel in array mode (one per core; set it to 1 to stay
-#: on one core, as ``benchmarks/bench_paper.py --workers`` does).
-WORKERS = os.cpu_count() or 1
+#: Processes that solve blocks in parallel in array mode: one per core this process may
+#: use; 1 stays on one core (as ``benchmarks/bench_paper.py --workers`` does).  See
+#: :mod:`dws_nb._parallel` for where and how it forks (elsewhere: one core).
+WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 #: Elements solved per block in array mode: blocks whose temporaries stay in the core's
 #: cache run several times faster than whole million-element arrays (8192 measured best
 #: here; smaller blocks pay numpy's per-call overhead).
 CHUNK = 8192
+#: Arrays of fewer elements are solved in this process alone: forking a child and reaping
+#: it cost about 3 ms here (4 ms with 400 MB resident), the time of some 7,000 solves.
+PARALLEL_MIN = 65536
+
+_OUTPUTS = (("status", np.int8), ("n_solutions", np.int64), ("chosen", np.int64), ("residual", np.float64),
+            ("angles_unique", np.bool_))
 
 
 def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
-    """:func:`_solve` over arrays of shape ``shape``, block by block on ``WORKERS`` threads.
+    """:func:`_solve` over arrays of shape ``shape``, block by block on ``WORKERS`` processes.
 
     A parameter (or reference angle) that is one value broadcast to the shape (stride 0, as
     ``resolve_params`` makes every scalar) enters the kernel as a Python float, so what
-    depends on such values only is computed once, not per element.
+    depends on such values only is computed once, not per element.  The blocks are the
+    same however many processes solve them, so the result does not depend on ``WORKERS``.
     """
     size = int(np.prod(shape))
 
@@ -99,15 +107,20 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
 
     flat_p = {n: flat(a) for n, a in p.items()}
     flat_ref = tuple(flat(np.asarray(r)) for r in ref)
-    out = {"status": np.empty(size, np.int8), "n_solutions": np.empty(size, np.int64),
-           "chosen": np.empty(size, np.int64), "residual": np.empty(size),
-           "angles_unique": np.empty(size, bool), "unknowns": {n: np.empty(size) for n in UNKNOWNS}}
-    points = {n: np.empty((3, size)) for n in POINTS}
+    starts = range(0, size, CHUNK)
+    workers = min(WORKERS, len(starts))
+    parallel = workers > 1 and size >= PARALLEL_MIN and can_fork()
+    specs = ([((size,), dtype) for _, dtype in _OUTPUTS] + [((size,), np.float64)] * len(UNKNOWNS)
+             + [((3, size), np.float64)] * len(POINTS))
+    arrays = shared_empty(specs) if parallel else [np.empty(shape_, dtype) for shape_, dtype in specs]
+    out = dict(zip((key for key, _ in _OUTPUTS), arrays))
+    out["unknowns"] = dict(zip(UNKNOWNS, arrays[len(_OUTPUTS):]))
+    points = dict(zip(POINTS, arrays[len(_OUTPUTS) + len(UNKNOWNS):]))
 
     def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
         sl = slice(lo, min(lo + CHUNK, size))
         got = _solve(V.ARRAY, {n: block(a, sl) for n, a in flat_p.items()}, tuple(block(r, sl) for r in flat_ref))
-        for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+        for key, _ in _OUTPUTS:
             out[key][sl] = got[key]
         for n in UNKNOWNS:
             out["unknowns"][n][sl] = got["unknowns"][n]
@@ -115,14 +128,12 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
             for j in range(3):
                 points[n][j, sl] = v[j]
 
-    starts = range(0, size, CHUNK)
-    if len(starts) > 1 and WORKERS > 1:  # numpy's ufuncs release the GIL: blocks run on every core
-        with ThreadPoolExecutor(max_workers=WORKERS) as pool:
-            list(pool.map(solve_block, starts))
+    if parallel:
+        run_blocks(solve_block, starts, workers)
     else:
         for lo in starts:
             solve_block(lo)
-    for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+    for key, _ in _OUTPUTS:
         out[key] = out[key].reshape(shape)
     out["unknowns"] = {n: v.reshape(shape) for n, v in out["unknowns"].items()}
     return out, {n: v.T.reshape(shape + (3,)) for n, v in points.items()}
