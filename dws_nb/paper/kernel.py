@@ -16,8 +16,10 @@ the literal equations is at round-off level.  Steps 1-3 (:func:`_poses`) are wri
 once over an ``ops`` namespace (see :mod:`dws_nb._ops`): Python floats for one
 parameter set, numpy arrays for many.  Step 4 has two consumers of the same poses:
 
-- :func:`_solve` (what :func:`solve_paper` runs): per pose the one representation that
-  can lie in ``cons`` is picked directly (``gamma_lcu`` and ``gamma_cr`` span less than
+- :func:`_solve` (what :func:`solve_paper` runs on arrays; for one parameter set it runs
+  :func:`dws_nb.paper.scalar.solve`, this function written out in :mod:`math`, which a
+  test holds to it bit for bit): per pose the one representation that can lie in
+  ``cons`` is picked directly (``gamma_lcu`` and ``gamma_cr`` span less than
   pi, so at most one of each pair is in their range), giving at most one solution per
   pose; points and residual are computed for the chosen solution only;
 - :func:`_kernel` (the plain reference, and what the per-candidate listings of

@@ -360,16 +360,18 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
     ``TypeError`` if ``params`` is not a mapping, ``ValueError`` naming an unknown
     parameter, a refused value, or shapes that do not broadcast.
     """
-    merged: dict[str, object] = dict(BASELINE)
+    given: dict[str, object] = {}
     for source in (_mapping(params, "params"), overrides):
         for name, value in source.items():
             if name not in PARAMETER_BY_NAME:
                 raise ValueError(f"unknown parameter {name!r}; the Table 2 names are: {', '.join(PARAMETER_NAMES)}")
-            merged[name] = value
-    scalars: dict[str, float] = {}
+            given[name] = value
+    scalars: dict[str, float] = dict(BASELINE)  # in Table 2 order
     arrays: dict[str, Array] = {}
     low, high = MIN_MAGNITUDE, MAX_MAGNITUDE
-    for name, value in merged.items():
+    # checked in Table 2 order, so that of two refused values the first in the table is named
+    for name in (given if len(given) < 2 else [n for n in PARAMETER_NAMES if n in given]):
+        value = given[name]
         # the common case, kept fast: a plain float or int the door would accept as it is
         if (type(value) is float or type(value) is int) and (low <= value <= high or -high <= value <= -low
                                                               or value == 0):
@@ -379,6 +381,7 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
         if a.ndim == 0:
             scalars[name] = float(a)
         else:
+            del scalars[name]
             arrays[name] = a
     if not arrays:
         return scalars

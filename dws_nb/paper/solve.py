@@ -1,6 +1,7 @@
 """``solve_paper``: the paper's six constraint equations solved exactly inside ``cons``.
 
-One parameter set runs the kernel on Python floats; arrays run it in cache-sized
+One parameter set runs :mod:`.scalar` (the kernel written out in :mod:`math`); arrays run
+the kernel in cache-sized
 blocks on every core (worker processes, see :mod:`dws_nb._parallel`).  :func:`track_paper`
 and :func:`sweep_paper` follow one branch over a sequence of ``beta`` by continuity.
 """
@@ -18,6 +19,7 @@ from .._parallel import can_fork, run_blocks, shared_empty
 from .kernel import _candidates, _kernel, _solve
 from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
+from .scalar import solve as solve_one
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
 
 Array = NDArray[np.float64]
@@ -58,7 +60,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
     if not isinstance(p["beta"], np.ndarray):
         ref = _reference(previous, ())
-        out = _solve(V.SCALAR, p, ref)
+        out = solve_one(p, ref)
         chosen_points, points = out["points"], None  # packed into arrays on first access
         found = tuple(out["found"])
     else:

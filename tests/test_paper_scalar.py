@@ -1,0 +1,94 @@
+"""The scalar math kernel (dws_nb.paper.scalar) against the ops kernel on floats, bit for bit."""
+
+import math
+
+import numpy as np
+
+import dws_nb
+from dws_nb import _ops, paper
+from dws_nb.paper import kernel, scalar
+
+LOWS = np.array([paper.DOMAIN[n][0] for n in paper.UNKNOWNS])
+HIGHS = np.array([paper.DOMAIN[n][1] for n in paper.UNKNOWNS])
+
+
+def _same(a, b) -> bool:
+    """Equal values of equal types, NaN equal to NaN, -0.0 told from 0.0, recursively."""
+    if isinstance(a, float):
+        return type(b) is float and (math.copysign(1.0, a) == math.copysign(1.0, b)) and (a == b or a != a and b != b)
+    if isinstance(a, (tuple, list)):
+        return type(a) is type(b) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+    return type(a) is type(b) and a == b
+
+
+def _assert_same(p: dict, ref: tuple) -> dict:
+    want = kernel._solve(_ops.SCALAR, p, ref)
+    got = scalar.solve(p, ref)
+    assert list(got) == list(want)
+    for key in want:
+        assert _same(got[key], want[key]), (key, p, ref, got[key], want[key])
+    return got
+
+
+def test_the_scalar_kernel_is_the_ops_kernel_bit_for_bit_on_100000_random_sets():
+    rng = np.random.default_rng(20261216)
+    n = 100_000
+    spread = np.repeat([0.05, 0.15, 0.5], -(-n // 3))[:n]
+    P = {q.name: np.clip(q.baseline + rng.uniform(-1, 1, n) * (q.high - q.low) * spread, q.low, q.high)
+         for q in paper.PARAMETERS}
+    prev = np.where(np.arange(n)[:, None] % 2 == 0, rng.uniform(LOWS, HIGHS, (n, 6)), 0.0)
+    P_rows = [dict(zip(P, row)) for row in np.column_stack(list(P.values())).tolist()]
+    refs = [tuple(row) for row in prev.tolist()]
+    statuses, counts = set(), set()
+    for p, ref in zip(P_rows, refs):
+        got = _assert_same(p, ref)
+        statuses.add(got["status"])
+        counts.add(got["n_solutions"])
+    assert statuses == {0, 1} and {0, 1, 2} <= counts  # singular ones need exact cases (below)
+
+
+def _toggle_beta():
+    lo, hi = 0.25, 0.4
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if dws_nb.solve_paper(beta=mid).status == "infeasible" else (mid, hi)
+    return lo
+
+
+def test_the_scalar_kernel_is_the_ops_kernel_bit_for_bit_on_the_singular_cases():
+    base = dws_nb.solve_paper()
+    u = (base.points["UprightU"] - base.points["UprightL"]) / 1.2
+    on_axis = float(np.linalg.norm(base.points["UprightL"] + 0.6 * u - base.points["Rodin"]))
+    cases = [
+        {"beta": _toggle_beta()},  # upper loop at a toggle
+        {"beta": 0.0, "xUprightU": 2.0},  # upright vertical: gimbal lock
+        {"yUprightS": 0.0, "zUprightS": 0.0, "xRodout": on_axis},  # steering point on the upright's axis
+        {"yUprightS": 0.0, "zUprightS": 0.0},
+        {"xUprightU": 0.0},  # no upright
+        {"xUCAout": 0.0},  # the upper circle is a point
+        {"xRodout": 0.0}, {"xRodout": -1.8}, {"xUprightU": -1.2},  # signed lengths
+        {"xRodout": 0.2},  # the tie-rod loop cannot close
+        {"tzcr": 0.0, "tycr": 0.0, "txcr": 0.0, "xUprightS": 0.0},
+    ]
+    refs = [(0.0,) * 6, (0.3,) * 6, (-0.5, 1.5, -3.0, 1.0, 3.0, -1.0)]
+    statuses = set()
+    for case in cases:
+        for ref in refs:
+            statuses.add(_assert_same(paper.resolve_params(**case), ref)["status"])
+    # every parameter at 0 and at its limits, one at a time: the degenerate branches
+    for q in paper.PARAMETERS:
+        for value in (0.0, q.low, q.high, -q.baseline):
+            for ref in refs[:2]:
+                statuses.add(_assert_same(paper.resolve_params(**{q.name: value}), ref)["status"])
+    assert statuses == {0, 1, 2}
+
+
+def test_solve_paper_runs_the_scalar_kernel_for_one_parameter_set():
+    p = paper.resolve_params(beta=-0.3, xRodout=1.7)
+    r = dws_nb.solve_paper(p, previous=np.full(6, 0.1))
+    want = scalar.solve(p, (0.1,) * 6)
+    assert r.status_code == want["status"] and r._chosen == want["chosen"] and r.residual == want["residual"]
+    assert [a.unknowns for a in r.solutions] == [dict(zip(paper.UNKNOWNS, v)) for _, v, _, _ in want["found"]]
+    assert all(np.array_equal(r.points[n], want["points"][n]) for n in paper.POINTS)
