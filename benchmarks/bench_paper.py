@@ -11,8 +11,9 @@
    the paper's 4x4 matrix equations ``paper.deqs``), against ``solve_paper`` along the
    same sweep by continuity (full result), timed in the same run;
 3. a vectorised solve of N beta values in one call (a sweep: the other parameters
-   fixed) on each worker count of ``--workers`` (``dws_nb.paper.solve.WORKERS``), and of
-   N parameter sets with all 22 parameters random;
+   fixed) on each worker count of ``--workers`` (``dws_nb.paper.solve.WORKERS``: forked
+   worker processes, see ``dws_nb._parallel``), and of N parameter sets with all 22
+   parameters random; the CPU time counts the workers' too;
 4. the largest residual of the literal equations over the vectorised solves.
 """
 
@@ -29,7 +30,7 @@ import numpy as np
 from scipy.optimize import root
 
 import dws_nb
-from dws_nb import _ops, paper
+from dws_nb import _ops, _parallel, paper
 from dws_nb.paper import solve as paper_solve
 from dws_nb.paper.kernel import _forward
 
@@ -47,13 +48,19 @@ def _line(label: str, value: str, target: str, met: bool) -> None:
     print(f"{label:<92s} {value:>10s}   target {target:<11s} {'met' if met else 'NOT MET'}")
 
 
+def _cpu_s() -> float:
+    """CPU time of this process and of its reaped children (the solve's worker processes), s."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def _best_of(fn, times: int = 3) -> tuple[float, float]:
-    """Best wall time and best CPU time of this process (all threads) over ``times`` calls (s)."""
+    """Best wall time and best CPU time (this process and its workers) over ``times`` calls (s)."""
     wall = cpu = np.inf
     for _ in range(times):
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), _cpu_s()
         fn()
-        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, _cpu_s() - c0)
     return wall, cpu
 
 
@@ -146,7 +153,9 @@ def main() -> None:
             r = results[-1]
             worst = max(worst, float(np.nanmax(r.residual)))
             per_s = args.n / t
-            _line(f"vectorised, {label}, {workers} worker{'s' if workers > 1 else ''} "
+            how = ("1 process" if workers == 1 else f"{workers} processes" if _parallel.can_fork()
+                   else f"WORKERS={workers} but no fork here: 1 process")
+            _line(f"vectorised, {label}, {how} "
                   f"({np.count_nonzero(r.ok) / args.n:.0%} assemble; CPU {cpu / args.n * 1e9:.0f} ns/solve)",
                   f"{per_s / 1e6:.2f}e6/s", f">= {target / 1e6:g}e6/s", per_s >= target)
             results.clear()

@@ -101,6 +101,15 @@ class _Scalar:
         return options[index]
 
     @staticmethod
+    def subset(mask):
+        """No subsets of one value: None (see :meth:`_Array.subset`)."""
+        return None
+
+    @staticmethod
+    def expand(sub, values, fill=False):
+        return values
+
+    @staticmethod
     def pick(index, candidates: Sequence[tuple]) -> tuple:
         """The tuple ``candidates[index]``."""
         return candidates[index]
@@ -196,12 +205,64 @@ class _Array:
     def choose(index, options: Sequence):
         return np.choose(index, np.broadcast_arrays(*options))
 
+    # Subsets: the rest of a computation run on the elements that can use it, when they are
+    # few (a subset is ``(index, size)``: the elements' indices in the full arrays, their size).
+
+    @staticmethod
+    def subset(mask):
+        """The subset where ``mask`` (a 1-D array, as in the solvers' blocks) holds, or None
+        when it is not worth gathering: for more than ``SUBSET_FRACTION`` of the elements,
+        or for a mask that is not 1-D."""
+        if not isinstance(mask, np.ndarray) or mask.ndim != 1:
+            return None
+        index = np.flatnonzero(mask)
+        return (index, mask.size) if index.size <= SUBSET_FRACTION * mask.size else None
+
+    @staticmethod
+    def take(sub, values: Sequence) -> tuple:
+        """``values`` at the subset's elements (those that broadcast, scalars and arrays of
+        one element, as they are)."""
+        index, size = sub
+        return tuple(v[index] if isinstance(v, np.ndarray) and v.shape == (size,) else v for v in values)
+
+    @staticmethod
+    def expand(sub, values, fill=False):
+        """``values`` of a subset (or a scalar) as a full-size array, ``fill`` elsewhere."""
+        if sub is None:
+            return values
+        index, size = sub
+        full = np.full(size, fill, dtype=np.result_type(values, fill))
+        full[index] = values
+        return full
+
+    @staticmethod
+    def merge(sub, valid, new: tuple, state: tuple, count) -> tuple[tuple, object]:
+        """``select(valid & (new[0] < state[0]), new, state)`` and ``count + valid``, where
+        ``valid`` and ``new`` hold the subset's elements and ``state``, ``count`` all (or are
+        scalars).  Returns fresh arrays; the inputs are not changed."""
+        index, size = sub
+        first = state[0][index] if isinstance(state[0], np.ndarray) else state[0]
+        better = valid & (new[0] < first)
+        at = index[better]
+        out = []
+        for x, y in zip(new, state):
+            full = np.array(np.broadcast_to(y, (size,)), dtype=np.result_type(x, y))
+            full[at] = x[better] if isinstance(x, np.ndarray) else x
+            out.append(full)
+        total = np.array(np.broadcast_to(count, (size,)), dtype=np.int64)
+        total[index] += valid
+        return tuple(out), total
+
     @staticmethod
     def pick(index, candidates: Sequence[tuple]) -> tuple:
         """Per element, the tuple ``candidates[index]``, component by component."""
         return tuple(np.choose(index, np.broadcast_arrays(*(c[j] for c in candidates)))
                      for j in range(len(candidates[0])))
 
+
+#: :meth:`_Array.subset` gathers a subset of at most this fraction of the elements (beyond
+#: it, gathering costs more than the skipped work; tuned with benchmarks/bench_paper.py).
+SUBSET_FRACTION = 0.5
 
 SCALAR = _Scalar()
 ARRAY = _Array()

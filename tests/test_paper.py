@@ -488,3 +488,22 @@ def test_sweeps_take_the_same_door():
         dws_nb.sweep_paper([0.0, 0.1], {"xRodout": np.ones(2)})
     tracked, counts = dws_nb.track_paper(np.array([], dtype=np.float64))
     assert tracked.shape == (0, 6) and counts.shape == (0,)
+
+
+def test_subsets_do_not_change_the_result(monkeypatch):
+    """Gathering the elements that can use a root (or that found a solution) gives the
+    same bits as computing every element (dws_nb._ops.SUBSET_FRACTION)."""
+    rng = np.random.default_rng(8)
+    P = _random_arrays(rng, 20_000)
+    prev = rng.uniform(LOWS, HIGHS, (20_000, 6))
+    results = []
+    for fraction in (0.0, 0.5, 1.0):  # never, when few, always
+        monkeypatch.setattr(_ops, "SUBSET_FRACTION", fraction)
+        results.append(dws_nb.solve_paper(P, previous=prev))
+    for r in results[1:]:
+        for attr in ("status_code", "n_solutions", "_chosen", "residual", "angles_unique"):
+            np.testing.assert_array_equal(getattr(r, attr), getattr(results[0], attr), err_msg=attr)
+        for name in paper.UNKNOWNS:
+            np.testing.assert_array_equal(r.unknowns[name], results[0].unknowns[name], err_msg=name)
+        for name in paper.POINTS:
+            np.testing.assert_array_equal(r.points[name], results[0].points[name], err_msg=name)

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR
 from .model import (
-    CLOSE_TOL, DOMAIN, DOMAIN_TOL, GIMBAL_TOL, LENGTH_TOL, PI, TOGGLE_TOL, TWO_PI, UNKNOWNS,
+    CLOSE_TOL, DOMAIN, DOMAIN_TOL, GIMBAL_TOL, LENGTH_TOL, PI, POINTS, TOGGLE_TOL, TWO_PI, UNKNOWNS,
 )
 
 Array = NDArray[np.float64]
@@ -150,10 +150,12 @@ class _Poses(NamedTuple):
     """What :func:`_poses` finds.
 
     ``loop_U``: the upper loop; ``has_arm``: whether the upright has a steering arm;
-    ``roots``: per upper-loop root ``i`` a tuple ``(b, inside, closes, loop_S)`` -
+    ``roots``: per upper-loop root ``i`` a tuple ``(b, inside, closes, loop_S, sub)`` -
     ``beta_cuc`` shifted towards its domain, whether it is inside, whether the upper loop
-    assembles there (closes, and is not the repeat of a double root), and the tie-rod
-    loop it leads to - or None where skipped; ``poses``: per pose a tuple
+    assembles there (closes, and is not the repeat of a double root), the tie-rod loop it
+    leads to, and None, or (arrays, with ``skip``) the subset ``(index, size)`` of the
+    elements that can use the root, which alone the tie-rod loop and the root's poses
+    then hold - or None where skipped; ``poses``: per pose a tuple
     ``(i, j, closes, up, gimbal_up, rod)`` - the upper-loop and tie-rod-loop roots,
     whether the pose assembles (closes both loops, not a repeat), the first Euler triple
     of the upright, whether it is at gimbal lock, and the rod's direction (a vector along
@@ -204,48 +206,65 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
     sign_u = o.where(xUU < 0.0, -1.0, 1.0)
     xS, xR = p["xUprightS"], p["xRodout"]
     cos_l, sin_l = o.div(yS, rho_S, 1.0), o.div(zS, rho_S, 0.0)
-    t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     sign_r = o.where(xR < 0.0, -1.0, 1.0)
+    # what a root's work reads besides the root itself, in the order _root takes it
+    shared = (xU, *c_U, e1[0], e1[1], *e3, *P_L, sign_u, xS, rho_S, p["txcr"], p["tycr"], p["tzcr"], xR,
+              cos_l, sin_l, sign_r, cb, sb)
     for i, (b, cos_b, sin_b) in enumerate(roots_U):
         b = b - TWO_PI * o.floor((b - _LOWS[0]) * _INV_TWO_PI)  # as _represent does
         b_in = b <= _HIGHS[0]
         pose_U = (closes_U & distinct_U) if i else closes_U
-        if skip and not o.any(b_in & pose_U):
-            continue
-        s1, s3 = xU * cos_b, -xU * sin_b
-        w0 = c_U[0] + s1 * e1[0] + s3 * e3[0] - P_L[0]
-        w1 = c_U[1] + s1 * e1[1] + s3 * e3[1] - P_L[1]
-        w2 = c_U[2] + s3 * e3[2] - P_L[2]
-        k = sign_u / o.maximum(o.sqrt(w0 * w0 + w1 * w1 + w2 * w2), _TINY)
-        u0, u1, u2 = w0 * k, w1 * k, w2 * k  # the upright's x axis
-        h0, h1, h2 = o.select(abs(u1) < 0.9, (u2, 0.0, -u0), (0.0, -u2, u1))  # a helper axis, not along u
-        k = 1.0 / o.maximum(o.sqrt(h0 * h0 + h1 * h1 + h2 * h2), _TINY)
-        pv = (h0 * k, h1 * k, h2 * k)
-        qv = (u1 * pv[2] - u2 * pv[1], u2 * pv[0] - u0 * pv[2], u0 * pv[1] - u1 * pv[0])
-        c_S = (P_L[0] + xS * u0, P_L[1] + xS * u1, P_L[2] + xS * u2)
-        roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, t_cr, xR, angles=False)
-        out.roots[i] = (b, b_in, pose_U, loop_S)
-        closes_S = pose_U & (loop_S.gap <= CLOSE_TOL)
-        # rotY(beta)^T of u, pv, qv: the upright's axes in the lower arm's frame
-        ul0, ul2 = u0 * cb - u2 * sb, u0 * sb + u2 * cb
-        pl0, pl2 = pv[0] * cb - pv[2] * sb, pv[0] * sb + pv[2] * cb
-        ql0, ql2 = qv[0] * cb - qv[2] * sb, qv[0] * sb + qv[2] * cb
-        for j, (_, cph, sph) in enumerate(roots_S):
-            pose = (closes_S & (loop_S.margin > TOGGLE_TOL)) if j else closes_S
-            if skip and not o.any(pose):
+        sub = None
+        if skip:
+            use = b_in & pose_U
+            if not o.any(use):
                 continue
-            # The steering arm points along g1 = cos phi pv + sin phi qv; the upright's y
-            # and z columns are g1 and u x g1 turned back by the arm's angle l.
-            c2, s2 = cos_l * cph + sin_l * sph, cos_l * sph - sin_l * cph
-            # R_u = rotY(beta)^T R_g, the upright in the lower arm's frame (entries used)
-            up, gimbal_up = _euler_zyx(o, ul0, u1, ul2, c2 * pl0 + s2 * ql0, c2 * pv[1] + s2 * qv[1],
-                                       c2 * pl2 + s2 * ql2, c2 * ql2 - s2 * pl2)
-            rc, rs = rho_S * cph, rho_S * sph
-            r0 = rc * pv[0] + rs * qv[0] + c_S[0] - t_cr[0]  # UprightS - Rodin
-            r1 = rc * pv[1] + rs * qv[1] + c_S[1] - t_cr[1]
-            r2 = rc * pv[2] + rs * qv[2] + c_S[2] - t_cr[2]
-            out.poses.append((i, j, pose, up, gimbal_up, (sign_r * r0, sign_r * r1, sign_r * r2)))
+            sub = o.subset(use)  # arrays: the elements that can use this root, when they are few
+        args = (pose_U, cos_b, sin_b, *shared)
+        loop_S, poses = _root(o, skip, *(args if sub is None else o.take(sub, args)))
+        out.roots[i] = (b, b_in, pose_U, loop_S, sub)
+        out.poses.extend((i, *pose) for pose in poses)
     return out
+
+
+def _root(o, skip, pose_U, cos_b, sin_b, xU, c0, c1, c2, e10, e11, e30, e31, e32, L0, L1, L2, sign_u, xS, rho_S,
+          t0, t1, t2, xR, cos_l, sin_l, sign_r, cb, sb) -> tuple[_Loop, list]:
+    """Step 3 for one upper-loop root (see :func:`_poses`): its tie-rod loop and its poses
+    ``(j, closes, up, gimbal_up, rod)``."""
+    s1, s3 = xU * cos_b, -xU * sin_b
+    w0 = c0 + s1 * e10 + s3 * e30 - L0
+    w1 = c1 + s1 * e11 + s3 * e31 - L1
+    w2 = c2 + s3 * e32 - L2
+    k = sign_u / o.maximum(o.sqrt(w0 * w0 + w1 * w1 + w2 * w2), _TINY)
+    u0, u1, u2 = w0 * k, w1 * k, w2 * k  # the upright's x axis
+    h0, h1, h2 = o.select(abs(u1) < 0.9, (u2, 0.0, -u0), (0.0, -u2, u1))  # a helper axis, not along u
+    k = 1.0 / o.maximum(o.sqrt(h0 * h0 + h1 * h1 + h2 * h2), _TINY)
+    pv = (h0 * k, h1 * k, h2 * k)
+    qv = (u1 * pv[2] - u2 * pv[1], u2 * pv[0] - u0 * pv[2], u0 * pv[1] - u1 * pv[0])
+    c_S = (L0 + xS * u0, L1 + xS * u1, L2 + xS * u2)
+    roots_S, loop_S = _circle_sphere(o, c_S, pv, qv, rho_S, (t0, t1, t2), xR, angles=False)
+    closes_S = pose_U & (loop_S.gap <= CLOSE_TOL)
+    # rotY(beta)^T of u, pv, qv: the upright's axes in the lower arm's frame
+    ul0, ul2 = u0 * cb - u2 * sb, u0 * sb + u2 * cb
+    pl0, pl2 = pv[0] * cb - pv[2] * sb, pv[0] * sb + pv[2] * cb
+    ql0, ql2 = qv[0] * cb - qv[2] * sb, qv[0] * sb + qv[2] * cb
+    poses = []
+    for j, (_, cph, sph) in enumerate(roots_S):
+        pose = (closes_S & (loop_S.margin > TOGGLE_TOL)) if j else closes_S
+        if skip and not o.any(pose):
+            continue
+        # The steering arm points along g1 = cos phi pv + sin phi qv; the upright's y
+        # and z columns are g1 and u x g1 turned back by the arm's angle l.
+        c2, s2 = cos_l * cph + sin_l * sph, cos_l * sph - sin_l * cph
+        # R_u = rotY(beta)^T R_g, the upright in the lower arm's frame (entries used)
+        up, gimbal_up = _euler_zyx(o, ul0, u1, ul2, c2 * pl0 + s2 * ql0, c2 * pv[1] + s2 * qv[1],
+                                   c2 * pl2 + s2 * ql2, c2 * ql2 - s2 * pl2)
+        rc, rs = rho_S * cph, rho_S * sph
+        r0 = rc * pv[0] + rs * qv[0] + c_S[0] - t0  # UprightS - Rodin
+        r1 = rc * pv[1] + rs * qv[1] + c_S[1] - t1
+        r2 = rc * pv[2] + rs * qv[2] + c_S[2] - t2
+        poses.append((j, pose, up, gimbal_up, (sign_r * r0, sign_r * r1, sign_r * r2)))
+    return loop_S, poses
 
 
 _LOWS = tuple(DOMAIN[n][0] - DOMAIN_TOL for n in UNKNOWNS)
@@ -298,27 +317,34 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
     state = (math.inf, 0, *_NAN6, False, math.inf)
     n_sol, found = 0, []
     for i, j, closes, up, gimbal_up, rod_dir in g.poses:
-        b, b_in, _, loop_S = g.roots[i]
+        b, b_in, _, loop_S, sub = g.roots[i]
+        r = ref
+        if sub is not None:  # the pose holds only the elements sub of the root's
+            b, b_in, *r = o.take(sub, (b, b_in, *ref))
         m = (up[2] < _G_LCU[0]) | (up[2] > _G_LCU[1])  # only the second triple can be inside
-        vals_up, in_up, cost_up = _represent(o, o.select(m, _other_zyx(*up), up), 1, ref)
+        vals_up, in_up, cost_up = _represent(o, o.select(m, _other_zyx(*up), up), 1, r)
         valid = closes & b_in & in_up & o.not_(m & gimbal_up)
         if not o.any(valid):  # the rod's angles are not needed
             continue
         rod, gimbal_rod = _rod_angles(o, rod_dir)
         n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
-        vals_rod, in_rod, cost_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4, ref)
+        vals_rod, in_rod, cost_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4, r)
         valid = valid & in_rod & o.not_(n & gimbal_rod)
         if not o.any(valid):
             continue
-        d = b - ref[0]
+        d = b - r[0]
         cost = (d * d + cost_up) + cost_rod
         k = (i * 2 + j) * 4 + m * 2 + n
         gimbal = gimbal_up | gimbal_rod
-        state = o.select(valid & (cost < state[0]), (cost, k, b, *vals_up, *vals_rod, gimbal, loop_S.margin), state)
-        n_sol = n_sol + valid
+        new = (cost, k, b, *vals_up, *vals_rod, gimbal, loop_S.margin)
+        if sub is None:
+            state = o.select(valid & (cost < state[0]), new, state)
+            n_sol = n_sol + valid
+        else:
+            state, n_sol = o.merge(sub, valid, new, state, n_sol)
         if not o.is_array and valid:  # one parameter set: list the solution
             found.append((k, (b, *vals_up, *vals_rod), toggle_U or loop_S.margin <= TOGGLE_TOL, gimbal))
-    out = _finish(o, p, g, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]))
+    out = _finish(o, p, g, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]), gather=True)
     out["found"] = found
     return out
 
@@ -328,20 +354,32 @@ def _singular(o, p: Mapping, g: _Poses, margin_S):
     or the tie-rod loop of an in-domain root where the upper loop assembles), the upright
     has no length or no steering arm, or a loop (the chosen root's tie-rod loop) is at a
     toggle.  ``margin_S`` is the chosen root's tie-rod margin."""
-    free_S = [loop_S.free & inside & closes for _, inside, closes, loop_S in filter(None, g.roots)]
+    free_S = [o.expand(sub, loop_S.free) & inside & closes for _, inside, closes, loop_S, sub in filter(None, g.roots)]
     return o.or_(g.loop_U.free, *free_S, o.not_(g.has_arm), abs(p["xUprightU"]) <= LENGTH_TOL,
                  g.loop_U.margin <= TOGGLE_TOL, margin_S <= TOGGLE_TOL)
 
 
-def _finish(o, p: Mapping, g: _Poses, n_sol, chosen, values: tuple, gimbal, singular) -> dict:
+def _finish(o, p: Mapping, g: _Poses, n_sol, chosen, values: tuple, gimbal, singular, gather: bool = False) -> dict:
     """The result of a choice among ``g``'s poses: status, unknowns (NaN where none),
-    points and residual."""
+    points and residual.  ``gather``: for arrays, compute the points that move with the
+    unknowns only where a solution was found, if that is a small subset (the same values)."""
     found = n_sol > 0
     unknowns = dict(zip(UNKNOWNS, o.select(found, values, _NAN6)))
-    pts = _forward(o, p, unknowns, g.cs_beta)
+    sub = o.subset(found) if gather else None
+    if sub is None:
+        pts = _forward(o, p, unknowns, g.cs_beta)
+        residual = _residual(o, pts)
+    else:  # few elements found a solution: the points that move with the unknowns only there (NaN elsewhere)
+        names = list(p)
+        taken = o.take(sub, [*p.values(), *unknowns.values(), *g.cs_beta])
+        moving = _moving_points(o, dict(zip(names, taken)), dict(zip(UNKNOWNS, taken[len(names):])), taken[-2:])
+        residual = o.expand(sub, _residual(o, moving), np.nan)
+        pts = {**_fixed_points(o, p, g.cs_beta), **{n: tuple(o.expand(sub, x, np.nan) for x in v)
+                                                     for n, v in moving.items()}}
+        pts = {n: pts[n] for n in POINTS}
     return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
             "unknowns": unknowns, "n_solutions": n_sol, "chosen": chosen, "points": pts,
-            "residual": _residual(o, pts), "angles_unique": o.not_(gimbal & found)}
+            "residual": residual, "angles_unique": o.not_(gimbal & found)}
 
 
 # --------------------------------------------------------------------------------------
@@ -361,7 +399,7 @@ def _kernel(o, p: Mapping, ref: tuple) -> dict:
     g = _poses(o, p)
     cands, closes, inside, costs, gimbals = [], [], [], [], []
     for i, _, pose, up, gimbal_up, rod_dir in g.poses:
-        b, b_in, _, _ = g.roots[i]
+        b, b_in, _, _, _ = g.roots[i]
         rod, gimbal_rod = _rod_angles(o, rod_dir)
         gimbals.append(gimbal_up | gimbal_rod)
         d = b - ref[0]
@@ -423,6 +461,22 @@ def _forward(o, p: Mapping, u: Mapping, cs_beta: tuple | None = None) -> dict[st
     The same chain as :func:`global_points`, written out for speed; a test checks that
     the two agree.  ``cs_beta``: ``(cos beta, sin beta)`` if already known.
     """
+    cs_beta = cs_beta or (o.cos(p["beta"]), o.sin(p["beta"]))
+    pts = {**_fixed_points(o, p, cs_beta), **_moving_points(o, p, u, cs_beta)}
+    return {n: pts[n] for n in POINTS}
+
+
+def _fixed_points(o, p: Mapping, cs_beta: tuple) -> dict[str, V.Vec]:
+    """The points that do not move with the unknowns (the chassis' and the lower arm's)."""
+    cB, sB = cs_beta
+    return {"UCAinF": (p["txcuc"], p["tycuc"], p["tzcuc"]), "LCAinF": (0.0, 0.0, 0.0),
+            "LCAinR": (0.0, p["yLCAinR"], 0.0), "LCAout": (p["xLCAout"] * cB, p["yLCAout"], -p["xLCAout"] * sB),
+            "UprightL": (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB), "Rodin": (p["txcr"], p["tycr"], p["tzcr"])}
+
+
+def _moving_points(o, p: Mapping, u: Mapping, cs_beta: tuple) -> dict[str, V.Vec]:
+    """The points that move with the unknowns: the upper arm's outer ones, the upright's
+    (but its base) and the rod's outer end."""
     ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
     cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
     cb, sb = o.cos(u["beta_cuc"]), o.sin(u["beta_cuc"])
@@ -434,7 +488,7 @@ def _forward(o, p: Mapping, u: Mapping, cs_beta: tuple | None = None) -> dict[st
     t_uca = (p["txcuc"], p["tycuc"], p["tzcuc"])
     xU, yU, yR = p["xUCAout"], p["yUCAout"], p["yUCAinR"]
     # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
-    cB, sB = cs_beta or (o.cos(p["beta"]), o.sin(p["beta"]))
+    cB, sB = cs_beta
     (a0, a1, a2), r1, (c0, c1, c2) = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
     R_cu = ((cB * a0 + sB * c0, cB * a1 + sB * c1, cB * a2 + sB * c2), r1,
@@ -446,16 +500,10 @@ def _forward(o, p: Mapping, u: Mapping, cs_beta: tuple | None = None) -> dict[st
     cgr, sgr = o.cos(u["gamma_cr"]), o.sin(u["gamma_cr"])
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     return {
-        "UCAinF": t_uca,
         "UCAinR": V.add(V.comb(0.0, x_uca, yR, y_uca), t_uca),
         "UCAout": V.add(V.comb(xU, x_uca, yU, y_uca), t_uca),
-        "LCAinF": (0.0, 0.0, 0.0),
-        "LCAinR": (0.0, p["yLCAinR"], 0.0),
-        "LCAout": (p["xLCAout"] * cB, p["yLCAout"], -p["xLCAout"] * sB),
-        "UprightL": t_cu,
         "UprightU": (R_cu[0][0] * xUU + t_cu[0], r1[0] * xUU + t_cu[1], R_cu[2][0] * xUU + t_cu[2]),
         "UprightS": _apply(R_cu, (p["xUprightS"], p["yUprightS"], p["zUprightS"]), t_cu),
-        "Rodin": t_cr,
         "Rodout": (cgr * cbr * xR + t_cr[0], sgr * cbr * xR + t_cr[1], -sbr * xR + t_cr[2]),
     }
 

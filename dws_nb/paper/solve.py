@@ -155,17 +155,21 @@ def _reference(previous, shape: tuple) -> tuple:
         missing = [n for n in UNKNOWNS if n not in previous]
         if missing:
             raise ValueError(f"previous must name all six unknowns; missing {missing}")
-        return tuple(_preference(previous[n], f"previous[{n!r}]", shape) for n in UNKNOWNS)
+        return tuple([_preference(previous[n], shape, n) for n in UNKNOWNS])
     arr = as_finite(previous, "previous", allow_nan=True)
     if arr.shape[-1:] != (6,):
         raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
-    return tuple(_preference(arr[..., j], "previous", shape, arr.shape) for j in range(6))
+    return tuple(_preference(arr[..., j], shape, given=arr.shape) for j in range(6))
 
 
-def _preference(value, label: str, shape: tuple, given: tuple | None = None):
-    """One reference angle: NaN -> 0, broadcast to ``shape``; a Python float for ``()``."""
+def _preference(value, shape: tuple, key: str | None = None, given: tuple | None = None):
+    """One reference angle: NaN -> 0, broadcast to ``shape``; a Python float for ``()``.
+
+    ``key``: the unknown's name for a mapping's value (None for an array ``previous``).
+    """
     if type(value) is float and not abs(value) > MAX_MAGNITUDE and not 0 < abs(value) < MIN_MAGNITUDE and shape == ():
         return 0.0 if value != value else value  # the common case, kept fast (NaN passes both tests)
+    label = "previous" if key is None else f"previous[{key!r}]"
     a = as_finite(value, label, allow_nan=True)
     try:
         a = np.broadcast_to(np.where(np.isnan(a), 0.0, a), shape)
