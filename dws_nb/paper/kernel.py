@@ -326,6 +326,12 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         valid = closes & b_in & in_up & o.not_(m & gimbal_up)
         if not o.any(valid):  # the rod's angles are not needed
             continue
+        margin_S = loop_S.margin
+        few = o.subset(valid)
+        if few is not None:  # the rod's part only where the upright is inside the domain
+            t = o.take(few, (*rod_dir, *vals_up, *r, valid, b, cost_up, m, gimbal_up, margin_S))
+            rod_dir, vals_up, r, (valid, b, cost_up, m, gimbal_up, margin_S) = t[:3], t[3:6], t[6:12], t[12:]
+            sub = few if sub is None else (sub[0][few[0]], sub[1])
         rod, gimbal_rod = _rod_angles(o, rod_dir)
         n = (rod[1] < _G_CR[0]) | (rod[1] > _G_CR[1])
         vals_rod, in_rod, cost_rod = _represent(o, o.select(n, _other_rod(*rod), rod), 4, r)
@@ -336,14 +342,14 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         cost = (d * d + cost_up) + cost_rod
         k = (i * 2 + j) * 4 + m * 2 + n
         gimbal = gimbal_up | gimbal_rod
-        new = (cost, k, b, *vals_up, *vals_rod, gimbal, loop_S.margin)
+        new = (cost, k, b, *vals_up, *vals_rod, gimbal, margin_S)
         if sub is None:
             state = o.select(valid & (cost < state[0]), new, state)
             n_sol = n_sol + valid
         else:
             state, n_sol = o.merge(sub, valid, new, state, n_sol)
         if not o.is_array and valid:  # one parameter set: list the solution
-            found.append((k, (b, *vals_up, *vals_rod), toggle_U or loop_S.margin <= TOGGLE_TOL, gimbal))
+            found.append((k, (b, *vals_up, *vals_rod), toggle_U or margin_S <= TOGGLE_TOL, gimbal))
     out = _finish(o, p, g, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]), gather=True)
     out["found"] = found
     return out
