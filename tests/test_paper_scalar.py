@@ -92,3 +92,12 @@ def test_solve_paper_runs_the_scalar_kernel_for_one_parameter_set():
     assert r.status_code == want["status"] and r._chosen == want["chosen"] and r.residual == want["residual"]
     assert [a.unknowns for a in r.solutions] == [dict(zip(paper.UNKNOWNS, v)) for _, v, _, _ in want["found"]]
     assert all(np.array_equal(r.points[n], want["points"][n]) for n in paper.POINTS)
+
+
+def test_every_listed_solution_has_the_points_of_the_ops_forward_kinematics():
+    r = dws_nb.solve_paper(beta=-0.85)
+    assert r.n_solutions == 2
+    for a in r.solutions:
+        pts = kernel._forward(_ops.SCALAR, r.params, a.unknowns)
+        assert a.residual == kernel._residual(_ops.SCALAR, pts)
+        assert all(np.array_equal(a.points[n], pts[n]) for n in paper.POINTS)

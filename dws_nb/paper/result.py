@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .kernel import _FULL_TURN, _candidates, _forward, _kernel, _points_array, _principal, _residual
+from .scalar import points as scalar_points
 from .model import CLOSE_TOL, DOMAIN, DOMAIN_TOL, LENGTH_TOL, TOGGLE_TOL, UNKNOWNS
 
 Array = NDArray[np.float64]
@@ -201,7 +202,7 @@ class PaperSolution(StatusMixin):
         unknowns = dict(zip(UNKNOWNS, values))
         if k == self._chosen:  # computed by the solve already; the arrays are read-only, so shared
             return Assembly(unknowns, dict(self.points), self.residual, True, toggle, gimbal)
-        pts = _forward(V.SCALAR, self.params, unknowns)
+        pts = scalar_points(self.params, values)
         return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), True, toggle, gimbal)
 
     def _assembly(self, k: int) -> Assembly:

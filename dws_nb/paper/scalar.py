@@ -239,3 +239,9 @@ def forward(p: Mapping[str, float], u: tuple, trig: tuple) -> dict[str, tuple]:
         "Rodin": (r0, r1, r2),
         "Rodout": (cgr * cbr * xR + r0, sgr * cbr * xR + r1, -sbr * xR + r2),
     }
+
+
+def points(p: Mapping[str, float], u: tuple) -> dict[str, tuple]:
+    """:func:`forward` with the cosines and sines it takes computed here."""
+    a, g, b = p["alpha_cuc"], p["gamma_cuc"], p["beta"]
+    return forward(p, u, (cos(a), sin(a), cos(g), sin(g), cos(b), sin(b)))

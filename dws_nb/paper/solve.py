@@ -155,7 +155,11 @@ def _reference(previous, shape: tuple) -> tuple:
         missing = [n for n in UNKNOWNS if n not in previous]
         if missing:
             raise ValueError(f"previous must name all six unknowns; missing {missing}")
-        return tuple([_preference(previous[n], shape, n) for n in UNKNOWNS])
+        values = [previous[n] for n in UNKNOWNS]
+        if shape == () and all(type(v) is float and not abs(v) > MAX_MAGNITUDE and not 0 < abs(v) < MIN_MAGNITUDE
+                               for v in values):  # the common case, kept fast (NaN passes both tests)
+            return tuple([0.0 if v != v else v for v in values])
+        return tuple([_preference(v, shape, n) for v, n in zip(values, UNKNOWNS)])
     arr = as_finite(previous, "previous", allow_nan=True)
     if arr.shape[-1:] != (6,):
         raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
