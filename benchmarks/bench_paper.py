@@ -54,14 +54,19 @@ def _cpu_s() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-def _best_of(fn, times: int = 3) -> tuple[float, float]:
-    """Best wall time and best CPU time (this process and its workers) over ``times`` calls (s)."""
+def _best_of(fn, times: int = 3) -> tuple[float, float, object]:
+    """Best wall time and best CPU time (this process and its workers) over ``times`` calls
+    (s), and the last call's value.  Each value is dropped before the next call, so the
+    allocator may reuse its memory, as in a loop of solves (the worker processes' shared
+    outputs are fresh pages on every call)."""
     wall = cpu = np.inf
+    value = None
     for _ in range(times):
+        value = None
         t0, c0 = time.perf_counter(), _cpu_s()
-        fn()
+        value = fn()
         wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, _cpu_s() - c0)
-    return wall, cpu
+    return wall, cpu, value
 
 
 def main() -> None:
@@ -146,11 +151,9 @@ def main() -> None:
     for workers in (int(w) for w in args.workers.split(",")):
         paper_solve.WORKERS = workers
         target = TARGET_PER_S_ONE_CORE if workers == 1 else TARGET_PER_S_ALL_CORES
-        results = []
         for label, kwargs in ((f"beta sweep of {args.n:,}", {"beta": beta}),
                               (f"{args.n:,} sets, all 22 random", randoms)):
-            t, cpu = _best_of(lambda: results.append(dws_nb.solve_paper(**kwargs)))
-            r = results[-1]
+            t, cpu, r = _best_of(lambda: dws_nb.solve_paper(**kwargs))
             worst = max(worst, float(np.nanmax(r.residual)))
             per_s = args.n / t
             how = ("1 process" if workers == 1 else f"{workers} processes" if _parallel.can_fork()
@@ -158,7 +161,7 @@ def main() -> None:
             _line(f"vectorised, {label}, {how} "
                   f"({np.count_nonzero(r.ok) / args.n:.0%} assemble; CPU {cpu / args.n * 1e9:.0f} ns/solve)",
                   f"{per_s / 1e6:.2f}e6/s", f">= {target / 1e6:g}e6/s", per_s >= target)
-            results.clear()
+            r = None
     _line("max residual of the literal equations over the vectorised solves", f"{worst:.1e}",
           f"<= {TARGET_RESIDUAL:g}", worst <= TARGET_RESIDUAL)
 
