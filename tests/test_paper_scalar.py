@@ -13,9 +13,16 @@ HIGHS = np.array([paper.DOMAIN[n][1] for n in paper.UNKNOWNS])
 
 
 def _same(a, b) -> bool:
-    """Equal values of equal types, NaN equal to NaN, -0.0 told from 0.0, recursively."""
+    """Equal values of equal types, -0.0 told from 0.0, any NaN equal to any NaN, recursively.
+
+    A NaN's sign bit is not compared: it is not reproducible (the same expressions on NaN
+    unknowns gave NaNs of either sign once other tests had run, presumably as which of two
+    NaN operands a product returns depends on how the interpreter's float code was run).
+    """
     if isinstance(a, float):
-        return type(b) is float and (math.copysign(1.0, a) == math.copysign(1.0, b)) and (a == b or a != a and b != b)
+        if a != a:
+            return type(b) is float and b != b
+        return type(b) is float and a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
     if isinstance(a, (tuple, list)):
         return type(a) is type(b) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     if isinstance(a, dict):
