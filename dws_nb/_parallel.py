@@ -10,9 +10,9 @@ shared mapping before the fork: nothing is pickled or copied back, and the input
 the parent's own arrays, inherited by the fork.
 
 Forking is used only where it is safe (:func:`can_fork`): on Linux, when this process
-runs no other Python thread (a Jupyter kernel does: it then stays on one core), and
-the children run nothing but the numpy calls of the blocks and leave by ``os._exit``.
-A child that fails (an exception, a signal) has its blocks solved again by the parent,
+runs no other Python thread (a Jupyter kernel does: it then stays on one core) and
+leaves SIGCHLD alone; the children run nothing but the numpy calls of the blocks and
+leave by ``os._exit``.  A child that fails (an exception, a signal) has its blocks solved again by the parent,
 so the error is raised here with its own traceback; on any exception in the parent
 (KeyboardInterrupt included) the children are killed and reaped, so none is left behind.
 """
@@ -34,8 +34,11 @@ _ALIGN = 64
 
 
 def can_fork() -> bool:
-    """Whether :func:`run_blocks` may fork here: Linux, and no other Python thread running."""
-    return sys.platform.startswith("linux") and hasattr(os, "fork") and threading.active_count() == 1
+    """Whether :func:`run_blocks` may fork here: Linux, no other Python thread running, and
+    SIGCHLD left at its default (a handler or SIG_IGN could reap the children first, and
+    their exit status, which says whether their blocks were solved, would be lost)."""
+    return (sys.platform.startswith("linux") and hasattr(os, "fork") and threading.active_count() == 1
+            and signal.getsignal(signal.SIGCHLD) == signal.SIG_DFL)
 
 
 def shared_empty(specs: Sequence[tuple[tuple, object]]) -> list[np.ndarray]:

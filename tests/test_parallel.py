@@ -1,6 +1,7 @@
 """Worker processes for array solves: the same result as one process, failures redone, no child left."""
 
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -127,3 +128,14 @@ def test_no_fork_while_another_thread_runs():
     finally:
         stop.set()
         t.join()
+
+
+def test_no_fork_when_someone_else_may_reap_the_children():
+    import signal
+
+    old = signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    try:
+        assert not _parallel.can_fork()
+    finally:
+        signal.signal(signal.SIGCHLD, old)
+    assert _parallel.can_fork() == sys.platform.startswith("linux")
