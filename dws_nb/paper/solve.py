@@ -1,9 +1,9 @@
 """``solve_paper``: the paper's six constraint equations solved exactly inside ``cons``.
 
 One parameter set runs :mod:`.scalar` (the kernel written out in :mod:`math`); arrays run
-the kernel in cache-sized
-blocks on every core (worker processes, see :mod:`dws_nb._parallel`).  :func:`track_paper`
-and :func:`sweep_paper` follow one branch over a sequence of ``beta`` by continuity.
+the kernel in cache-sized blocks on every core (worker processes, see
+:mod:`dws_nb._parallel`).  :func:`track_paper` and :func:`sweep_paper` follow one branch
+over a sequence of ``beta`` by continuity.
 """
 
 from __future__ import annotations
