@@ -213,10 +213,9 @@ class _Array:
         """The subset where ``mask`` (a 1-D array, as in the solvers' blocks) holds, or None
         when it is not worth gathering: for more than ``SUBSET_FRACTION`` of the elements,
         or for a mask that is not 1-D."""
-        if not isinstance(mask, np.ndarray) or mask.ndim != 1:
-            return None
-        index = np.flatnonzero(mask)
-        return (index, mask.size) if index.size <= SUBSET_FRACTION * mask.size else None
+        if not isinstance(mask, np.ndarray) or mask.ndim != 1 or np.count_nonzero(mask) > SUBSET_FRACTION * mask.size:
+            return None  # (counting is a tenth of the time of listing the indices)
+        return np.flatnonzero(mask), mask.size
 
     @staticmethod
     def take(sub, values: Sequence) -> tuple:
