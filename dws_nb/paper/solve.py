@@ -151,19 +151,31 @@ def _reference(previous, shape: tuple) -> tuple:
     """
     if previous is None:
         return (0.0,) * 6 if shape == () else (np.broadcast_to(0.0, shape),) * 6
+    if type(previous) is dict and shape == ():  # the common case (a result's unknowns), kept fast
+        plain = _plain_angles(previous)
+        if plain is not None:
+            return plain
     if isinstance(previous, Mapping):
         missing = [n for n in UNKNOWNS if n not in previous]
         if missing:
             raise ValueError(f"previous must name all six unknowns; missing {missing}")
-        values = [previous[n] for n in UNKNOWNS]
-        if shape == () and all(type(v) is float and not abs(v) > MAX_MAGNITUDE and not 0 < abs(v) < MIN_MAGNITUDE
-                               for v in values):  # the common case, kept fast (NaN passes both tests)
-            return tuple([0.0 if v != v else v for v in values])
-        return tuple([_preference(v, shape, n) for v, n in zip(values, UNKNOWNS)])
+        return tuple([_preference(previous[n], shape, n) for n in UNKNOWNS])
     arr = as_finite(previous, "previous", allow_nan=True)
     if arr.shape[-1:] != (6,):
         raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
     return tuple(_preference(arr[..., j], shape, given=arr.shape) for j in range(6))
+
+
+def _plain_angles(previous: dict) -> tuple | None:
+    """The six angles of a dict of plain floats that :func:`_preference` takes as they are
+    (NaN -> 0), or None if any is missing or needs its checks."""
+    out = []
+    for n in UNKNOWNS:
+        v = previous.get(n)
+        if type(v) is not float or abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
+            return None  # NaN passes both tests
+        out.append(0.0 if v != v else v)
+    return tuple(out)
 
 
 def _preference(value, shape: tuple, key: str | None = None, given: tuple | None = None):
