@@ -1,23 +1,25 @@
 """``solve_paper``: the paper's six constraint equations solved exactly inside ``cons``.
 
-One parameter set runs the kernel on Python floats; arrays run it in cache-sized
-blocks on every core.  :func:`track_paper` and :func:`sweep_paper` follow one branch
+One parameter set runs :mod:`.scalar` (the kernel written out in :mod:`math`); arrays run
+the kernel in cache-sized blocks on every core (worker processes, see
+:mod:`dws_nb._parallel`).  :func:`track_paper` and :func:`sweep_paper` follow one branch
 over a sequence of ``beta`` by continuity.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 from typing import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
+from .._parallel import can_fork, run_blocks, shared_empty
 from .kernel import _candidates, _kernel, _solve
 from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
+from .scalar import solve as solve_one
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
 
 Array = NDArray[np.float64]
@@ -58,7 +60,7 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
     if not isinstance(p["beta"], np.ndarray):
         ref = _reference(previous, ())
-        out = _solve(V.SCALAR, p, ref)
+        out = solve_one(p, ref)
         chosen_points, points = out["points"], None  # packed into arrays on first access
         found = tuple(out["found"])
     else:
@@ -73,21 +75,29 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     )
 
 
-#: Threads that solve blocks in parallel in array mode (one per core; set it to 1 to stay
-#: on one core, as ``benchmarks/bench_paper.py --workers`` does).
-WORKERS = os.cpu_count() or 1
+#: Processes that solve blocks in parallel in array mode: one per core this process may
+#: use; 1 stays on one core (as ``benchmarks/bench_paper.py --workers`` does).  See
+#: :mod:`dws_nb._parallel` for where and how it forks (elsewhere: one core).
+WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 #: Elements solved per block in array mode: blocks whose temporaries stay in the core's
 #: cache run several times faster than whole million-element arrays (8192 measured best
 #: here; smaller blocks pay numpy's per-call overhead).
 CHUNK = 8192
+#: Arrays of fewer elements are solved in this process alone: forking a child and reaping
+#: it cost about 3 ms here (4 ms with 400 MB resident), the time of some 7,000 solves.
+PARALLEL_MIN = 65536
+
+_OUTPUTS = (("status", np.int8), ("n_solutions", np.int64), ("chosen", np.int64), ("residual", np.float64),
+            ("angles_unique", np.bool_))
 
 
 def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dict, dict]:
-    """:func:`_solve` over arrays of shape ``shape``, block by block on ``WORKERS`` threads.
+    """:func:`_solve` over arrays of shape ``shape``, block by block on ``WORKERS`` processes.
 
     A parameter (or reference angle) that is one value broadcast to the shape (stride 0, as
     ``resolve_params`` makes every scalar) enters the kernel as a Python float, so what
-    depends on such values only is computed once, not per element.
+    depends on such values only is computed once, not per element.  The blocks are the
+    same however many processes solve them, so the result does not depend on ``WORKERS``.
     """
     size = int(np.prod(shape))
 
@@ -99,15 +109,20 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
 
     flat_p = {n: flat(a) for n, a in p.items()}
     flat_ref = tuple(flat(np.asarray(r)) for r in ref)
-    out = {"status": np.empty(size, np.int8), "n_solutions": np.empty(size, np.int64),
-           "chosen": np.empty(size, np.int64), "residual": np.empty(size),
-           "angles_unique": np.empty(size, bool), "unknowns": {n: np.empty(size) for n in UNKNOWNS}}
-    points = {n: np.empty((3, size)) for n in POINTS}
+    starts = range(0, size, CHUNK)
+    workers = min(WORKERS, len(starts))
+    parallel = workers > 1 and size >= PARALLEL_MIN and can_fork()
+    specs = ([((size,), dtype) for _, dtype in _OUTPUTS] + [((size,), np.float64)] * len(UNKNOWNS)
+             + [((3, size), np.float64)] * len(POINTS))
+    arrays = shared_empty(specs) if parallel else [np.empty(shape_, dtype) for shape_, dtype in specs]
+    out = dict(zip((key for key, _ in _OUTPUTS), arrays))
+    out["unknowns"] = dict(zip(UNKNOWNS, arrays[len(_OUTPUTS):]))
+    points = dict(zip(POINTS, arrays[len(_OUTPUTS) + len(UNKNOWNS):]))
 
     def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
         sl = slice(lo, min(lo + CHUNK, size))
         got = _solve(V.ARRAY, {n: block(a, sl) for n, a in flat_p.items()}, tuple(block(r, sl) for r in flat_ref))
-        for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+        for key, _ in _OUTPUTS:
             out[key][sl] = got[key]
         for n in UNKNOWNS:
             out["unknowns"][n][sl] = got["unknowns"][n]
@@ -115,14 +130,12 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
             for j in range(3):
                 points[n][j, sl] = v[j]
 
-    starts = range(0, size, CHUNK)
-    if len(starts) > 1 and WORKERS > 1:  # numpy's ufuncs release the GIL: blocks run on every core
-        with ThreadPoolExecutor(max_workers=WORKERS) as pool:
-            list(pool.map(solve_block, starts))
+    if parallel:
+        run_blocks(solve_block, starts, workers)
     else:
         for lo in starts:
             solve_block(lo)
-    for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+    for key, _ in _OUTPUTS:
         out[key] = out[key].reshape(shape)
     out["unknowns"] = {n: v.reshape(shape) for n, v in out["unknowns"].items()}
     return out, {n: v.T.reshape(shape + (3,)) for n, v in points.items()}
@@ -138,21 +151,41 @@ def _reference(previous, shape: tuple) -> tuple:
     """
     if previous is None:
         return (0.0,) * 6 if shape == () else (np.broadcast_to(0.0, shape),) * 6
+    if type(previous) is dict and shape == ():  # the common case (a result's unknowns), kept fast
+        plain = _plain_angles(previous)
+        if plain is not None:
+            return plain
     if isinstance(previous, Mapping):
         missing = [n for n in UNKNOWNS if n not in previous]
         if missing:
             raise ValueError(f"previous must name all six unknowns; missing {missing}")
-        return tuple(_preference(previous[n], f"previous[{n!r}]", shape) for n in UNKNOWNS)
+        return tuple([_preference(previous[n], shape, n) for n in UNKNOWNS])
     arr = as_finite(previous, "previous", allow_nan=True)
     if arr.shape[-1:] != (6,):
         raise ValueError(f"previous must have shape (..., 6) in the order {UNKNOWNS}, got shape {arr.shape}")
-    return tuple(_preference(arr[..., j], "previous", shape, arr.shape) for j in range(6))
+    return tuple(_preference(arr[..., j], shape, given=arr.shape) for j in range(6))
 
 
-def _preference(value, label: str, shape: tuple, given: tuple | None = None):
-    """One reference angle: NaN -> 0, broadcast to ``shape``; a Python float for ``()``."""
+def _plain_angles(previous: dict) -> tuple | None:
+    """The six angles of a dict of plain floats that :func:`_preference` takes as they are
+    (NaN -> 0), or None if any is missing or needs its checks."""
+    out = []
+    for n in UNKNOWNS:
+        v = previous.get(n)
+        if type(v) is not float or abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
+            return None  # NaN passes both tests
+        out.append(0.0 if v != v else v)
+    return tuple(out)
+
+
+def _preference(value, shape: tuple, key: str | None = None, given: tuple | None = None):
+    """One reference angle: NaN -> 0, broadcast to ``shape``; a Python float for ``()``.
+
+    ``key``: the unknown's name for a mapping's value (None for an array ``previous``).
+    """
     if type(value) is float and not abs(value) > MAX_MAGNITUDE and not 0 < abs(value) < MIN_MAGNITUDE and shape == ():
         return 0.0 if value != value else value  # the common case, kept fast (NaN passes both tests)
+    label = "previous" if key is None else f"previous[{key!r}]"
     a = as_finite(value, label, allow_nan=True)
     try:
         a = np.broadcast_to(np.where(np.isnan(a), 0.0, a), shape)
