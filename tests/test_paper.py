@@ -277,6 +277,7 @@ def test_a_previous_of_the_wrong_shape_is_named():
 from dws_nb import _ops  # noqa: E402
 from dws_nb.paper import kernel as _kernel_mod  # noqa: E402
 from dws_nb.paper import solve as _solve_mod  # noqa: E402
+from paper_cases import singular_cases  # noqa: E402
 
 
 def _reference_choice(o, params, ref):
@@ -335,25 +336,8 @@ def test_fast_choice_agrees_with_the_full_enumeration_on_100000_random_sets():
             assert got.chosen_index == int(np.count_nonzero(got.valid[: got._chosen]))
 
 
-def _toggle_beta():
-    lo, hi = 0.25, 0.4
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if dws_nb.solve_paper(beta=mid).status == "infeasible" else (mid, hi)
-    return lo
-
-
 def test_fast_choice_agrees_with_the_full_enumeration_on_the_singular_cases():
-    base = dws_nb.solve_paper()
-    u = (base.points["UprightU"] - base.points["UprightL"]) / 1.2
-    on_axis = float(np.linalg.norm(base.points["UprightL"] + 0.6 * u - base.points["Rodin"]))
-    cases = [
-        {"beta": _toggle_beta()},  # upper loop at a toggle
-        {"beta": 0.0, "xUprightU": 2.0},  # upright vertical: gimbal lock
-        {"yUprightS": 0.0, "zUprightS": 0.0, "xRodout": on_axis},  # steering point on the upright's axis
-        {"xUprightU": 0.0},  # no upright
-        {"beta": 0.0, "xUprightU": 2.0, "previous": np.full(6, 0.3)},
-    ]
+    cases = singular_cases() + [{"beta": 0.0, "xUprightU": 2.0, "previous": np.full(6, 0.3)}]
     statuses = set()
     for case in cases:
         case = dict(case)

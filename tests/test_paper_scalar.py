@@ -7,6 +7,7 @@ import numpy as np
 import dws_nb
 from dws_nb import _ops, paper
 from dws_nb.paper import kernel, scalar
+from paper_cases import singular_cases
 
 LOWS = np.array([paper.DOMAIN[n][0] for n in paper.UNKNOWNS])
 HIGHS = np.array([paper.DOMAIN[n][1] for n in paper.UNKNOWNS])
@@ -56,24 +57,9 @@ def test_the_scalar_kernel_is_the_ops_kernel_bit_for_bit_on_100000_random_sets()
     assert statuses == {0, 1} and {0, 1, 2} <= counts  # singular ones need exact cases (below)
 
 
-def _toggle_beta():
-    lo, hi = 0.25, 0.4
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if dws_nb.solve_paper(beta=mid).status == "infeasible" else (mid, hi)
-    return lo
-
-
 def test_the_scalar_kernel_is_the_ops_kernel_bit_for_bit_on_the_singular_cases():
-    base = dws_nb.solve_paper()
-    u = (base.points["UprightU"] - base.points["UprightL"]) / 1.2
-    on_axis = float(np.linalg.norm(base.points["UprightL"] + 0.6 * u - base.points["Rodin"]))
-    cases = [
-        {"beta": _toggle_beta()},  # upper loop at a toggle
-        {"beta": 0.0, "xUprightU": 2.0},  # upright vertical: gimbal lock
-        {"yUprightS": 0.0, "zUprightS": 0.0, "xRodout": on_axis},  # steering point on the upright's axis
+    cases = singular_cases() + [
         {"yUprightS": 0.0, "zUprightS": 0.0},
-        {"xUprightU": 0.0},  # no upright
         {"xUCAout": 0.0},  # the upper circle is a point
         {"xRodout": 0.0}, {"xRodout": -1.8}, {"xUprightU": -1.2},  # signed lengths
         {"xRodout": 0.2},  # the tie-rod loop cannot close
