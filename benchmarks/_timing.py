@@ -5,13 +5,14 @@ import time
 import numpy as np
 
 
-def median_s(fn, repeat: int, warmup: int = 20) -> float:
-    """Median wall time of ``fn()`` over ``repeat`` calls, after ``warmup`` calls (s)."""
+def median_s(fn, repeat: int, warmup: int = 20, clock=time.perf_counter) -> float:
+    """Median time of ``fn()`` over ``repeat`` calls, after ``warmup`` calls (s): wall time,
+    or this process's CPU time with ``clock=time.process_time``."""
     for _ in range(warmup):
         fn()
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return float(np.median(times))

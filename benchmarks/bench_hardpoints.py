@@ -53,21 +53,9 @@ from _timing import median_s  # noqa: E402
 from reference import MOVING, least_squares_solver  # noqa: E402
 
 
-def median_cpu_s(fn, repeat: int, warmup: int = 20) -> float:
-    """Median CPU time of this process for ``fn()`` over ``repeat`` calls, after ``warmup`` (s)."""
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return float(np.median(times))
-
-
 def both_ms(fn, repeat: int, warmup: int = 20) -> str:
     """``fn``'s median wall time and, in brackets, its median CPU time (ms)."""
-    return f"{median_s(fn, repeat, warmup) * 1e3:6.2f} ms ({median_cpu_s(fn, repeat, warmup) * 1e3:5.2f} CPU)"
+    return f"{median_s(fn, repeat, warmup) * 1e3:6.2f} ms ({median_s(fn, repeat, warmup, time.process_time) * 1e3:5.2f} CPU)"
 
 
 def main() -> None:
@@ -139,7 +127,7 @@ def main() -> None:
     for what, fn, n_poses in (("161 x 161 travel x rack grid, reaches not cached (161 reaches)", small_grid, 161 ** 2),
                               ("16384 random (travel, rack) pairs, every rack distinct (a reach each)", random_pairs,
                                tp.size)):
-        wall, cpu = median_s(fn, 5, warmup=1), median_cpu_s(fn, 5, warmup=1)
+        wall, cpu = median_s(fn, 5, warmup=1), median_s(fn, 5, 1, time.process_time)
         print(f"{what}: {n_poses / wall:9,.0f} poses/s ({n_poses / cpu:,.0f} per CPU s)   (target >= 2e4/s)")
     uncache(d)
 
