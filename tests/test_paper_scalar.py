@@ -94,3 +94,18 @@ def test_every_listed_solution_has_the_points_of_the_ops_forward_kinematics():
         pts = kernel._forward(_ops.SCALAR, r.params, a.unknowns)
         assert a.residual == kernel._residual(_ops.SCALAR, pts)
         assert all(np.array_equal(a.points[n], pts[n]) for n in paper.POINTS)
+
+
+def test_results_made_without_init_are_the_dataclasses_init_makes():
+    import dataclasses
+    from dws_nb.paper.result import Assembly, PaperSolution, _made
+
+    r = dws_nb.solve_paper(beta=-0.85)  # two solutions: the chosen one and another
+    for a in r.solutions:
+        fields = {f.name: getattr(a, f.name) for f in dataclasses.fields(Assembly)}
+        assert vars(a) == vars(Assembly(**fields)) and type(a) is Assembly
+    fields = {f.name: getattr(r, f.name) for f in dataclasses.fields(PaperSolution)}
+    made, init = _made(PaperSolution, **fields), PaperSolution(**fields)
+    assert vars(made) == vars(init) and type(made) is PaperSolution
+    with np.testing.assert_raises(dataclasses.FrozenInstanceError):
+        made.rule = "other"

@@ -43,6 +43,15 @@ class _once:
         return value
 
 
+def _made(cls, **fields):
+    """An instance of the frozen dataclass ``cls`` with every field given, as ``cls(**fields)``
+    makes it, but with the fields stored at once instead of one ``object.__setattr__`` call
+    each (for :class:`PaperSolution`'s 12 fields, 2 us of a 20 us scalar solve).  A test
+    checks that the two are the same."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
 
 @dataclass(frozen=True, eq=False)
 class Assembly:
@@ -154,7 +163,7 @@ class PaperSolution(StatusMixin):
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
         self._require_scalar("solutions")
-        return tuple(self._solution(*found) for found in self._found)
+        return tuple([self._solution(*found) for found in self._found])
 
     @property
     def chosen_index(self) -> int | None:
@@ -199,11 +208,12 @@ class PaperSolution(StatusMixin):
 
     def _solution(self, k: int, values: tuple, toggle: bool, gimbal: bool) -> Assembly:
         """In-domain candidate ``k`` of a scalar result, as the solve found it, as an :class:`Assembly`."""
-        unknowns = dict(zip(UNKNOWNS, values))
         if k == self._chosen:  # computed by the solve already; the arrays are read-only, so shared
-            return Assembly(unknowns, dict(self.points), self.residual, True, toggle, gimbal)
+            return _made(Assembly, unknowns=dict(self.unknowns), points=dict(self.points), residual=self.residual,
+                         in_domain=True, toggle=toggle, gimbal=gimbal)
         pts = scalar_points(self.params, values)
-        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), True, toggle, gimbal)
+        return _made(Assembly, unknowns=dict(zip(UNKNOWNS, values)), points=_points_array(pts),
+                     residual=_residual(V.SCALAR, pts), in_domain=True, toggle=toggle, gimbal=gimbal)
 
     def _assembly(self, k: int) -> Assembly:
         """Candidate ``k`` of the reference enumeration (scalar result, outside the domain) as an

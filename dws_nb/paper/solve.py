@@ -20,7 +20,7 @@ from .kernel import _candidates, _kernel, _solve
 from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
 from .scalar import solve as solve_one
-from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution
+from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution, _made
 
 Array = NDArray[np.float64]
 
@@ -68,8 +68,8 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
         ref = _reference(previous, shape)
         found = chosen_points = None  # per-solution listings are for scalar input
         out, points = _solve_chunks(p, ref, shape)
-    return PaperSolution(
-        params=p, status_code=out["status"], unknowns=out["unknowns"], _points=points,
+    return _made(
+        PaperSolution, params=p, status_code=out["status"], unknowns=out["unknowns"], _points=points,
         residual=out["residual"], n_solutions=out["n_solutions"], angles_unique=out["angles_unique"],
         rule=rule, _ref=ref, _chosen=out["chosen"], _found=found, _chosen_points=chosen_points,
     )
