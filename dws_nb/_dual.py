@@ -130,6 +130,10 @@ class _DualOps:
             return np.cos(x)
         return Dual(np.cos(x.v), x.d * -np.sin(x.v))
 
+    @classmethod
+    def cos_sin(cls, x) -> tuple:
+        return cls.cos(x), cls.sin(x)
+
     @staticmethod
     def atan2(y, x):
         if type(y) is not Dual and type(x) is not Dual:

@@ -39,6 +39,11 @@ class _Scalar:
         return -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
 
     @staticmethod
+    def cos_sin(x) -> tuple:
+        """``(cos x, sin x)``."""
+        return math.cos(x), math.sin(x)
+
+    @staticmethod
     def where(cond, a, b):
         return a if cond else b
 
@@ -106,6 +111,11 @@ class _Scalar:
         return None
 
     @staticmethod
+    def update(state: tuple, count, valid, new: tuple, sub) -> tuple[tuple, object]:
+        """``new`` if ``valid`` and ``new[0] < state[0]``, else ``state``; and ``count + valid``."""
+        return (new if valid and new[0] < state[0] else state), count + valid
+
+    @staticmethod
     def expand(sub, values, fill=False):
         return values
 
@@ -142,6 +152,20 @@ class _Array:
     def clip1(x):
         """``x`` clipped to ``[-1, 1]``."""
         return np.clip(x, -1.0, 1.0)
+
+    @staticmethod
+    def cos_sin(x) -> tuple:
+        """``(cos x, sin x)`` from one tangent of the half angle ``t``: ``cos x = (1 - t^2) / (1 + t^2)``,
+        ``sin x = 2 t / (1 + t^2)``.  numpy's float64 ``sin`` and ``cos`` are scalar library calls
+        (about 10 ns an element here) and its ``tan`` a vectorised one (2 ns): this is a third of the
+        time of the two, within 2.3e-16 of them (measured for |x| up to 1e6; ``tests/test_ops.py``).
+        A Python float (a parameter shared by every element) is taken as :data:`SCALAR` does."""
+        if not isinstance(x, np.ndarray):
+            return math.cos(x), math.sin(x)
+        t = np.tan(x * 0.5)
+        tt = t * t
+        d = 1.0 + tt
+        return (1.0 - tt) / d, (t + t) / d
 
     @staticmethod
     def amax(first, *more):
@@ -235,22 +259,32 @@ class _Array:
         return full
 
     @staticmethod
-    def merge(sub, valid, new: tuple, state: tuple, count) -> tuple[tuple, object]:
-        """``select(valid & (new[0] < state[0]), new, state)`` and ``count + valid``, where
-        ``valid`` and ``new`` hold the subset's elements and ``state``, ``count`` all (or are
-        scalars).  Returns fresh arrays; the inputs are not changed."""
-        index, size = sub
-        first = state[0][index] if isinstance(state[0], np.ndarray) else state[0]
-        better = valid & (new[0] < first)
-        at = index[better]
-        out = []
+    def update(state, count, valid, new: tuple, sub) -> tuple[list, np.ndarray]:
+        """Per element, ``new`` replaces ``state`` where ``valid`` and ``new[0] < state[0]``, and
+        ``valid`` is added to ``count``; ``valid`` and ``new`` hold the elements of the subset
+        ``sub`` (all elements for None).  The first call makes full-size arrays of a state of
+        scalars (the initial state); later calls update those arrays in place and return them."""
+        if sub is None and not isinstance(valid, np.ndarray) and not isinstance(state[0], np.ndarray):
+            # every value is one for all elements (all parameters broadcast): as for one element
+            return (new if valid and new[0] < state[0] else state), count + valid
+        if not isinstance(state[0], np.ndarray):
+            size = valid.size if sub is None else sub[1]
+            state = [np.full(size, y, dtype=np.result_type(x, y)) for x, y in zip(new, state)]
+            count = np.full(size, count, dtype=np.int64)
+        if sub is None:
+            better = valid & (new[0] < state[0])
+            count += valid
+            if not better.any():
+                return state, count
+            at = pick = ... if better.all() else np.flatnonzero(better)
+        else:
+            index = sub[0]
+            pick = valid & (new[0] < state[0][index])
+            at = index[pick]
+            count[index] += valid
         for x, y in zip(new, state):
-            full = np.array(np.broadcast_to(y, (size,)), dtype=np.result_type(x, y))
-            full[at] = x[better] if isinstance(x, np.ndarray) else x
-            out.append(full)
-        total = np.array(np.broadcast_to(count, (size,)), dtype=np.int64)
-        total[index] += valid
-        return tuple(out), total
+            y[at] = x[pick] if isinstance(x, np.ndarray) else x
+        return state, count
 
     @staticmethod
     def pick(index, candidates: Sequence[tuple]) -> tuple:

@@ -166,7 +166,7 @@ class _Poses(NamedTuple):
     has_arm: object
     roots: list
     poses: list
-    cs_beta: tuple  # (cos beta, sin beta), for the forward kinematics
+    trig: tuple  # cos and sin of alpha_cuc, gamma_cuc and beta, for the forward kinematics
 
 
 #: Below this a vector's length is taken as zero when it is normalised (units).
@@ -182,15 +182,15 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
     in a sweep.)
     """
     beta = p["beta"]
-    cb, sb = o.cos(beta), o.sin(beta)
+    cb, sb = o.cos_sin(beta)
     # The upright's base, carried by the lower arm (ACLCA(0, beta, 0, 0, 0, 0)).
     txl = p["txlcu"]
     P_L = (txl * cb, p["tylcu"], -txl * sb)
 
     # Upper loop: UCAout = t + yUCAout e2 + xUCAout (cos b e1 - sin b e3), with e the
     # columns of rotZ(gamma_cuc) rotX(alpha_cuc), must be |xUprightU| from UprightL.
-    ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
-    cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
+    ca, sa = o.cos_sin(p["alpha_cuc"])
+    cg, sg = o.cos_sin(p["gamma_cuc"])
     e1, e2, e3 = (cg, sg, 0.0), (-sg * ca, cg * ca, sa), (sg * sa, -cg * sa, ca)
     xU, xUU, yU = p["xUCAout"], p["xUprightU"], p["yUCAout"]
     c_U = (yU * e2[0] + p["txcuc"], yU * e2[1] + p["tycuc"], yU * e2[2] + p["tzcuc"])
@@ -198,7 +198,7 @@ def _poses(o, p: Mapping, skip: bool = False) -> _Poses:
 
     yS, zS = p["yUprightS"], p["zUprightS"]
     rho_S = o.hypot(yS, zS)
-    out = _Poses(loop_U, rho_S > LENGTH_TOL, [None, None], [], (cb, sb))
+    out = _Poses(loop_U, rho_S > LENGTH_TOL, [None, None], [], (ca, sa, cg, sg, cb, sb))
     closes_U = loop_U.gap <= CLOSE_TOL
     if skip and not o.any(closes_U):
         return out
@@ -342,12 +342,7 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         cost = (d * d + cost_up) + cost_rod
         k = (i * 2 + j) * 4 + m * 2 + n
         gimbal = gimbal_up | gimbal_rod
-        new = (cost, k, b, *vals_up, *vals_rod, gimbal, margin_S)
-        if sub is None:
-            state = o.select(valid & (cost < state[0]), new, state)
-            n_sol = n_sol + valid
-        else:
-            state, n_sol = o.merge(sub, valid, new, state, n_sol)
+        state, n_sol = o.update(state, n_sol, valid, (cost, k, b, *vals_up, *vals_rod, gimbal, margin_S), sub)
         if not o.is_array and valid:  # one parameter set: list the solution
             found.append((k, (b, *vals_up, *vals_rod), toggle_U or margin_S <= TOGGLE_TOL, gimbal))
     out = _finish(o, p, g, n_sol, state[1], state[2:8], state[8], _singular(o, p, g, state[9]), gather=True)
@@ -366,21 +361,21 @@ def _singular(o, p: Mapping, g: _Poses, margin_S):
 
 
 def _finish(o, p: Mapping, g: _Poses, n_sol, chosen, values: tuple, gimbal, singular, gather: bool = False) -> dict:
-    """The result of a choice among ``g``'s poses: status, unknowns (NaN where none),
-    points and residual.  ``gather``: for arrays, compute the points that move with the
+    """The result of a choice among ``g``'s poses: status, unknowns (``values``, NaN where
+    none is found), points and residual.  ``gather``: for arrays, compute the points that move with the
     unknowns only where a solution was found, if that is a small subset (the same values)."""
     found = n_sol > 0
-    unknowns = dict(zip(UNKNOWNS, o.select(found, values, _NAN6)))
+    unknowns = dict(zip(UNKNOWNS, values))
     sub = o.subset(found) if gather else None
     if sub is None:
-        pts = _forward(o, p, unknowns, g.cs_beta)
+        pts = _forward(o, p, unknowns, g.trig)
         residual = _residual(o, pts)
     else:  # few elements found a solution: the points that move with the unknowns only there (NaN elsewhere)
         names = list(p)
-        taken = o.take(sub, [*p.values(), *unknowns.values(), *g.cs_beta])
-        moving = _moving_points(o, dict(zip(names, taken)), dict(zip(UNKNOWNS, taken[len(names):])), taken[-2:])
+        taken = o.take(sub, [*p.values(), *unknowns.values(), *g.trig])
+        moving = _moving_points(o, dict(zip(names, taken)), dict(zip(UNKNOWNS, taken[len(names):])), taken[-6:])
         residual = o.expand(sub, _residual(o, moving), np.nan)
-        pts = {**_fixed_points(o, p, g.cs_beta), **{n: tuple(o.expand(sub, x, np.nan) for x in v)
+        pts = {**_fixed_points(o, p, g.trig), **{n: tuple(o.expand(sub, x, np.nan) for x in v)
                                                      for n, v in moving.items()}}
         pts = {n: pts[n] for n in POINTS}
     return {"status": o.where(found, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE),
@@ -430,7 +425,9 @@ def _choose(o, p: Mapping, k: dict) -> dict:
     valid = [c & i for c, i in zip(k["closes"], k["inside"])]
     chosen = o.argmin_valid(k["costs"], valid)
     margin_S = o.choose(chosen // 8, [loop.margin for loop in k["loops_S"]])
-    return _finish(o, p, k["poses"], o.count(valid), chosen, o.pick(chosen, k["cands"]), o.choose(chosen // 4, k["gimbals"]),
+    n_sol = o.count(valid)
+    values = o.select(n_sol > 0, o.pick(chosen, k["cands"]), _NAN6)
+    return _finish(o, p, k["poses"], n_sol, chosen, values, o.choose(chosen // 4, k["gimbals"]),
                    _singular(o, p, k["poses"], margin_S))
 
 
@@ -448,7 +445,7 @@ def _candidates(k: dict) -> tuple[Array, NDArray[np.bool_]]:
 
 def _zyx_matrix(o, a, b, g) -> tuple:
     """Rows of ``rot3D(a, b, g) = rotZ(g) rotY(b) rotX(a)`` in components."""
-    ca, sa, cb, sb, cg, sg = o.cos(a), o.sin(a), o.cos(b), o.sin(b), o.cos(g), o.sin(g)
+    (ca, sa), (cb, sb), (cg, sg) = o.cos_sin(a), o.cos_sin(b), o.cos_sin(g)
     return ((cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa),
             (sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa),
             (-sb, cb * sa, cb * ca))
@@ -461,31 +458,32 @@ def _apply(R: tuple, v: V.Vec, t: V.Vec = (0.0, 0.0, 0.0)) -> V.Vec:
             g * v[0] + h * v[1] + i * v[2] + t[2])
 
 
-def _forward(o, p: Mapping, u: Mapping, cs_beta: tuple | None = None) -> dict[str, V.Vec]:
+def _forward(o, p: Mapping, u: Mapping, trig: tuple | None = None) -> dict[str, V.Vec]:
     """The paper's global points (section 3.4) from the six unknowns, in components.
 
     The same chain as :func:`global_points`, written out for speed; a test checks that
-    the two agree.  ``cs_beta``: ``(cos beta, sin beta)`` if already known.
+    the two agree.  ``trig``: cos and sin of ``alpha_cuc``, ``gamma_cuc`` and ``beta``
+    (``(ca, sa, cg, sg, cb, sb)``) if already known.
     """
-    cs_beta = cs_beta or (o.cos(p["beta"]), o.sin(p["beta"]))
-    pts = {**_fixed_points(o, p, cs_beta), **_moving_points(o, p, u, cs_beta)}
+    trig = trig or (*o.cos_sin(p["alpha_cuc"]), *o.cos_sin(p["gamma_cuc"]), *o.cos_sin(p["beta"]))
+    pts = {**_fixed_points(o, p, trig), **_moving_points(o, p, u, trig)}
     return {n: pts[n] for n in POINTS}
 
 
-def _fixed_points(o, p: Mapping, cs_beta: tuple) -> dict[str, V.Vec]:
-    """The points that do not move with the unknowns (the chassis' and the lower arm's)."""
-    cB, sB = cs_beta
+def _fixed_points(o, p: Mapping, trig: tuple) -> dict[str, V.Vec]:
+    """The points that do not move with the unknowns (the chassis' and the lower arm's);
+    ``trig`` as :func:`_forward` takes it."""
+    cB, sB = trig[4:]
     return {"UCAinF": (p["txcuc"], p["tycuc"], p["tzcuc"]), "LCAinF": (0.0, 0.0, 0.0),
             "LCAinR": (0.0, p["yLCAinR"], 0.0), "LCAout": (p["xLCAout"] * cB, p["yLCAout"], -p["xLCAout"] * sB),
             "UprightL": (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB), "Rodin": (p["txcr"], p["tycr"], p["tzcr"])}
 
 
-def _moving_points(o, p: Mapping, u: Mapping, cs_beta: tuple) -> dict[str, V.Vec]:
+def _moving_points(o, p: Mapping, u: Mapping, trig: tuple) -> dict[str, V.Vec]:
     """The points that move with the unknowns: the upper arm's outer ones, the upright's
-    (but its base) and the rod's outer end."""
-    ca, sa = o.cos(p["alpha_cuc"]), o.sin(p["alpha_cuc"])
-    cg, sg = o.cos(p["gamma_cuc"]), o.sin(p["gamma_cuc"])
-    cb, sb = o.cos(u["beta_cuc"]), o.sin(u["beta_cuc"])
+    (but its base) and the rod's outer end; ``trig`` as :func:`_forward` takes it."""
+    ca, sa, cg, sg, cB, sB = trig
+    cb, sb = o.cos_sin(u["beta_cuc"])
     # ACUCA's rotation rot3DZXY = rotZ(g) rotX(a) rotY(b): its x and y columns (the
     # upper arm's points have z = 0; UCAinR keeps the x column's 0 * entries, so that it
     # is NaN with the unknowns, as the matrix product is)
@@ -493,8 +491,7 @@ def _moving_points(o, p: Mapping, u: Mapping, cs_beta: tuple) -> dict[str, V.Vec
     y_uca = (-sg * ca, cg * ca, sa)
     t_uca = (p["txcuc"], p["tycuc"], p["tzcuc"])
     xU, yU, yR = p["xUCAout"], p["yUCAout"], p["yUCAinR"]
-    # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta)
-    cB, sB = cs_beta
+    # ACLCA(0, beta, 0, 0, 0, 0) is rotY(beta), with (cB, sB) above
     (a0, a1, a2), r1, (c0, c1, c2) = _zyx_matrix(o, u["alpha_lcu"], u["beta_lcu"], u["gamma_lcu"])
     # ACUpright = ACLCA(0, beta, 0, 0, 0, 0) . ALCUpright(a, b, g, txlcu, tylcu, 0)
     R_cu = ((cB * a0 + sB * c0, cB * a1 + sB * c1, cB * a2 + sB * c2), r1,
@@ -502,8 +499,8 @@ def _moving_points(o, p: Mapping, u: Mapping, cs_beta: tuple) -> dict[str, V.Vec
     t_cu = (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB)
     xUU, xR = p["xUprightU"], p["xRodout"]
     # the rod's x axis, the first column of rot3D(0, beta_cr, gamma_cr)
-    cbr, sbr = o.cos(u["beta_cr"]), o.sin(u["beta_cr"])
-    cgr, sgr = o.cos(u["gamma_cr"]), o.sin(u["gamma_cr"])
+    cbr, sbr = o.cos_sin(u["beta_cr"])
+    cgr, sgr = o.cos_sin(u["gamma_cr"])
     t_cr = (p["txcr"], p["tycr"], p["tzcr"])
     return {
         "UCAinR": V.add(V.comb(0.0, x_uca, yR, y_uca), t_uca),
