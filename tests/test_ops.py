@@ -43,11 +43,12 @@ def test_update_keeps_the_least_valid_cost_and_counts_as_a_loop_does():
         else:
             at = sub[0]
             state, count = _ops.ARRAY.update(state, count, valid[at], (cost[at], k, value[at], flag[at]), sub)
-        for i, j in enumerate(at):  # the plain loop, element by element
+        for j in at:  # the plain loop, element by element
             if valid[j]:
                 want_count[j] += 1
                 if cost[j] < want_state[0][j]:
-                    want_state[0][j], want_state[1][j], want_state[2][j], want_state[3][j] = cost[j], k, value[j], flag[j]
+                    for column, v in zip(want_state, (cost[j], k, value[j], flag[j])):
+                        column[j] = v
     for got, want in zip(state, want_state):
         np.testing.assert_array_equal(got, want)
     np.testing.assert_array_equal(count, want_count)
