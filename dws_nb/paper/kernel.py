@@ -479,6 +479,10 @@ def _fixed_points(o, p: Mapping, trig: tuple) -> dict[str, V.Vec]:
             "UprightL": (p["txlcu"] * cB, p["tylcu"], -p["txlcu"] * sB), "Rodin": (p["txcr"], p["tycr"], p["tzcr"])}
 
 
+#: The points :func:`_fixed_points` gives (functions of the parameters alone).
+_FIXED = ("UCAinF", "LCAinF", "LCAinR", "LCAout", "UprightL", "Rodin")
+
+
 def _moving_points(o, p: Mapping, u: Mapping, trig: tuple) -> dict[str, V.Vec]:
     """The points that move with the unknowns: the upper arm's outer ones, the upright's
     (but its base) and the rod's outer end; ``trig`` as :func:`_forward` takes it."""

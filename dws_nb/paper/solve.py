@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _ops as V
 from .._parallel import can_fork, run_blocks, shared_empty
-from .kernel import _candidates, _kernel, _solve
+from .kernel import _FIXED, _candidates, _kernel, _solve
 from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
 from .scalar import solve as solve_one
@@ -96,8 +96,10 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
 
     A parameter (or reference angle) that is one value broadcast to the shape (stride 0, as
     ``resolve_params`` makes every scalar) enters the kernel as a Python float, so what
-    depends on such values only is computed once, not per element.  The blocks are the
-    same however many processes solve them, so the result does not depend on ``WORKERS``.
+    depends on such values only is computed once, not per element; a point that depends on
+    such values only (a chassis point, ``LCAinF``) is returned as that one value broadcast to
+    ``shape + (3,)`` (read-only), not written out per element.  The blocks are the same
+    however many processes solve them, so the result does not depend on ``WORKERS``.
     """
     size = int(np.prod(shape))
 
@@ -109,36 +111,51 @@ def _solve_chunks(p: Mapping[str, Array], ref: tuple, shape: tuple) -> tuple[dic
 
     flat_p = {n: flat(a) for n, a in p.items()}
     flat_ref = tuple(flat(np.asarray(r)) for r in ref)
+
+    def solve(lo: int) -> dict:
+        sl = slice(lo, min(lo + CHUNK, size))
+        return _solve(V.ARRAY, {n: block(a, sl) for n, a in flat_p.items()}, tuple(block(r, sl) for r in flat_ref))
+
     starts = range(0, size, CHUNK)
+    first = solve(0) if size else None
+    # the fixed points (of the parameters alone) that are one value for every element
+    constant = {} if first is None else {n: v for n, v in first["points"].items()
+                                         if n in _FIXED and not any(isinstance(x, np.ndarray) for x in v)}
+    per_element = [n for n in POINTS if n not in constant]
     workers = min(WORKERS, len(starts))
     parallel = workers > 1 and size >= PARALLEL_MIN and can_fork()
     specs = ([((size,), dtype) for _, dtype in _OUTPUTS] + [((size,), np.float64)] * len(UNKNOWNS)
-             + [((3, size), np.float64)] * len(POINTS))
+             + [((3, size), np.float64)] * len(per_element))
     arrays = shared_empty(specs) if parallel else [np.empty(shape_, dtype) for shape_, dtype in specs]
     out = dict(zip((key for key, _ in _OUTPUTS), arrays))
     out["unknowns"] = dict(zip(UNKNOWNS, arrays[len(_OUTPUTS):]))
-    points = dict(zip(POINTS, arrays[len(_OUTPUTS) + len(UNKNOWNS):]))
+    points = dict(zip(per_element, arrays[len(_OUTPUTS) + len(UNKNOWNS):]))
 
-    def solve_block(lo: int) -> None:  # writes only its own slice of the outputs
+    def write(lo: int, got: dict) -> None:  # writes only its own block of the outputs
         sl = slice(lo, min(lo + CHUNK, size))
-        got = _solve(V.ARRAY, {n: block(a, sl) for n, a in flat_p.items()}, tuple(block(r, sl) for r in flat_ref))
         for key, _ in _OUTPUTS:
             out[key][sl] = got[key]
         for n in UNKNOWNS:
             out["unknowns"][n][sl] = got["unknowns"][n]
-        for n, v in got["points"].items():
+        for n in per_element:
+            v = got["points"][n]
             for j in range(3):
                 points[n][j, sl] = v[j]
 
+    if first is not None:
+        write(0, first)
+    rest, solve_block = starts[1:], lambda lo: write(lo, solve(lo))
     if parallel:
-        run_blocks(solve_block, starts, workers)
+        run_blocks(solve_block, rest, workers)
     else:
-        for lo in starts:
+        for lo in rest:
             solve_block(lo)
     for key, _ in _OUTPUTS:
         out[key] = out[key].reshape(shape)
     out["unknowns"] = {n: v.reshape(shape) for n, v in out["unknowns"].items()}
-    return out, {n: v.T.reshape(shape + (3,)) for n, v in points.items()}
+    points = {n: v.T.reshape(shape + (3,)) for n, v in points.items()}
+    points.update((n, np.broadcast_to(np.array(v, dtype=np.float64), shape + (3,))) for n, v in constant.items())
+    return out, {n: points[n] for n in POINTS}
 
 
 def _reference(previous, shape: tuple) -> tuple:
