@@ -82,10 +82,14 @@ def _circle_sphere(o, c: V.Vec, e1: V.Vec, e2: V.Vec, r, s: V.Vec, R, angles: bo
     # rho = 0: the whole circle is as far from s (r = 0, or centred on the axis through s);
     # both roots are then at mid = atan2(B, A), as the division by rho would have it
     zero = rho == 0.0
-    safe = o.where(zero, 1.0, rho)
-    x = o.clip1(o.where(zero, 1.0, (R * R - base) / safe))  # cos of the half angle between the roots
+    if o.any(zero):  # rare: the selects only when some element has rho = 0
+        safe = o.where(zero, 1.0, rho)
+        x = o.clip1(o.where(zero, 1.0, (R * R - base) / safe))  # cos of the half angle between the roots
+        cm, sm = o.where(zero, o.copysign(1.0, A), A / safe), B / safe  # cos, sin of mid = atan2(B, A)
+    else:
+        x = o.clip1((R * R - base) / rho)
+        cm, sm = A / rho, B / rho
     sx = o.sqrt(1.0 - x * x)
-    cm, sm = o.where(zero, o.copysign(1.0, A), A / safe), B / safe  # cos, sin of mid = atan2(B, A)
     cc, ss, sc, cs = cm * x, sm * sx, sm * x, cm * sx
     t_minus = t_plus = None
     if angles:
@@ -371,9 +375,9 @@ def _finish(o, p: Mapping, g: _Poses, n_sol, chosen, values: tuple, gimbal, sing
         pts = _forward(o, p, unknowns, g.trig)
         residual = _residual(o, pts)
     else:  # few elements found a solution: the points that move with the unknowns only there (NaN elsewhere)
-        names = list(p)
-        taken = o.take(sub, [*p.values(), *unknowns.values(), *g.trig])
-        moving = _moving_points(o, dict(zip(names, taken)), dict(zip(UNKNOWNS, taken[len(names):])), taken[-6:])
+        taken = o.take(sub, [*(p[n] for n in _MOVING_PARAMS), *unknowns.values(), *g.trig])
+        moving = _moving_points(o, dict(zip(_MOVING_PARAMS, taken)), dict(zip(UNKNOWNS, taken[len(_MOVING_PARAMS):])),
+                                taken[-6:])
         residual = o.expand(sub, _residual(o, moving), np.nan)
         pts = {**_fixed_points(o, p, g.trig), **{n: tuple(o.expand(sub, x, np.nan) for x in v)
                                                      for n, v in moving.items()}}
@@ -481,6 +485,9 @@ def _fixed_points(o, p: Mapping, trig: tuple) -> dict[str, V.Vec]:
 
 #: The points :func:`_fixed_points` gives (functions of the parameters alone).
 _FIXED = ("UCAinF", "LCAinF", "LCAinR", "LCAout", "UprightL", "Rodin")
+#: The parameters :func:`_moving_points` reads (besides the cosines and sines it is given).
+_MOVING_PARAMS = ("txcuc", "tycuc", "tzcuc", "xUCAout", "yUCAout", "yUCAinR", "txlcu", "tylcu", "xUprightU",
+                  "xRodout", "xUprightS", "yUprightS", "zUprightS", "txcr", "tycr", "tzcr")
 
 
 def _moving_points(o, p: Mapping, u: Mapping, trig: tuple) -> dict[str, V.Vec]:
