@@ -84,6 +84,9 @@ class PaperSolution(StatusMixin):
     unknowns : dict name -> float or array ``S`` (rad), the chosen solution; NaN where none.
     points : dict name -> array ``S + (3,)`` (paper axes, units); NaN where none.  For
         scalar input read-only arrays ``(3,)``, packed on first access from the solve's floats.
+        For arrays, a point that depends only on parameters given as scalars (a chassis
+        point in a ``beta`` sweep; ``LCAinF`` always) is its one value broadcast to
+        ``S + (3,)`` (read-only); the others are arrays of their own.
     residual : float or array ``S``: max |equation| at the chosen solution (units).
     n_solutions : int or array ``S``: the number of solutions inside the domain.
     angles_unique : False where the chosen angles are at gimbal lock (pose exact, angles

@@ -87,7 +87,9 @@ CHUNK = 8192
 #: it cost about 3 ms here (4 ms with 400 MB resident), the time of some 7,000 solves.
 PARALLEL_MIN = 65536
 
-_OUTPUTS = (("status", np.int8), ("n_solutions", np.int64), ("chosen", np.int64), ("residual", np.float64),
+#: The per-element outputs besides the unknowns and points, with their dtypes (``chosen``, the
+#: internal candidate number 0-15, in one byte: fewer bytes per solve to write).
+_OUTPUTS = (("status", np.int8), ("n_solutions", np.int64), ("chosen", np.int8), ("residual", np.float64),
             ("angles_unique", np.bool_))
 
 
