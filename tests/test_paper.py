@@ -491,3 +491,23 @@ def test_subsets_do_not_change_the_result(monkeypatch):
             np.testing.assert_array_equal(r.unknowns[name], results[0].unknowns[name], err_msg=name)
         for name in paper.POINTS:
             np.testing.assert_array_equal(r.points[name], results[0].points[name], err_msg=name)
+
+
+def test_points_of_scalar_parameters_are_one_value_broadcast_and_equal_per_element_ones():
+    beta = np.linspace(-1.2, 0.6, 70_000)  # above PARALLEL_MIN: the worker processes' path too
+    sweep = dws_nb.solve_paper(beta=beta, xRodout=1.7)
+    copies = dws_nb.solve_paper({n: np.array(v) for n, v in paper.resolve_params(beta=beta, xRodout=1.7).items()})
+    p = sweep.params
+    constant = {"UCAinF": (p["txcuc"][0], p["tycuc"][0], p["tzcuc"][0]), "LCAinF": (0.0, 0.0, 0.0),
+                "LCAinR": (0.0, p["yLCAinR"][0], 0.0), "Rodin": (p["txcr"][0], p["tycr"][0], p["tzcr"][0])}
+    for name in paper.POINTS:
+        got = sweep.points[name]
+        assert got.shape == beta.shape + (3,) and got.dtype == np.float64
+        np.testing.assert_array_equal(got, copies.points[name])  # the same bits as arrays of their own
+        if name in constant:
+            assert not got.flags.writeable and got.strides[0] == 0
+            np.testing.assert_array_equal(got[0], constant[name])
+        else:
+            assert copies.points[name].strides[0] != 0
+    # every parameter an array: only LCAinF, the lower arm's hinge at the origin, is one value
+    assert [n for n in paper.POINTS if copies.points[n].strides[0] == 0] == ["LCAinF"]
