@@ -1,6 +1,6 @@
 """Speed of the paper-model solver: prints each figure next to its target, asserts nothing.
 
-    python benchmarks/bench_paper.py [--n 1000000] [--repeat 3000] [--workers 2,1]
+    python benchmarks/bench_paper.py [--n 1000000] [--repeat 3000] [--workers 2,1] [--times 5]
 
 1. one solve through the public API, scalar input (status, chosen unknowns, points,
    residual), and the same with every in-domain solution's unknowns, residual and
@@ -13,7 +13,9 @@
 3. a vectorised solve of N beta values in one call (a sweep: the other parameters
    fixed) on each worker count of ``--workers`` (``dws_nb.paper.solve.WORKERS``: forked
    worker processes, see ``dws_nb._parallel``), and of N parameter sets with all 22
-   parameters random; the CPU time counts the workers' too;
+   parameters random, best of ``--times`` calls; the CPU time counts the workers' too, and
+   for several workers the rate it allows on idle cores (N x workers / CPU time) is
+   printed beside the measured one;
 4. the largest residual of the literal equations over the vectorised solves.
 """
 
@@ -75,6 +77,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3000, help="calls per scalar median")
     ap.add_argument("--workers", default=f"{os.cpu_count() or 1},1",
                     help="comma-separated worker counts for the vectorised solves")
+    ap.add_argument("--times", type=int, default=5, help="calls per vectorised figure (the best is printed)")
     args = ap.parse_args()
     print(f"dws_nb {dws_nb.__version__}, numpy {np.__version__}, Python {platform.python_version()}, "
           f"{platform.machine()}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
@@ -153,13 +156,16 @@ def main() -> None:
         target = TARGET_PER_S_ONE_CORE if workers == 1 else TARGET_PER_S_ALL_CORES
         for label, kwargs in ((f"beta sweep of {args.n:,}", {"beta": beta}),
                               (f"{args.n:,} sets, all 22 random", randoms)):
-            t, cpu, r = _best_of(lambda: dws_nb.solve_paper(**kwargs))
+            t, cpu, r = _best_of(lambda: dws_nb.solve_paper(**kwargs), args.times)
             worst = max(worst, float(np.nanmax(r.residual)))
             per_s = args.n / t
             how = ("1 process" if workers == 1 else f"{workers} processes" if _parallel.can_fork()
                    else f"WORKERS={workers} but no fork here: 1 process")
+            # what the CPU time allows when every worker has a core of its own (on a shared
+            # machine the wall time can be far from it; the target is on the wall time)
+            bound = f"; {workers * args.n / cpu / 1e6:.2f}e6/s on idle cores" if workers > 1 else ""
             _line(f"vectorised, {label}, {how} "
-                  f"({np.count_nonzero(r.ok) / args.n:.0%} assemble; CPU {cpu / args.n * 1e9:.0f} ns/solve)",
+                  f"({np.count_nonzero(r.ok) / args.n:.0%} assemble; CPU {cpu / args.n * 1e9:.0f} ns/solve{bound})",
                   f"{per_s / 1e6:.2f}e6/s", f">= {target / 1e6:g}e6/s", per_s >= target)
             r = None
     _line("max residual of the literal equations over the vectorised solves", f"{worst:.1e}",

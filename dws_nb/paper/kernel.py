@@ -532,7 +532,7 @@ def _residual(o, pts: Mapping[str, V.Vec]):
 def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
     """Points of one pose (Python-float components) as read-only arrays ``(3,)`` (rows of one block)."""
     block = np.fromiter(chain.from_iterable(pts.values()), np.float64, 3 * len(pts)).reshape(-1, 3)
-    block.flags.writeable = False
+    block.setflags(write=False)
     return dict(zip(pts, block))
 
 
