@@ -47,7 +47,7 @@ TARGET_RESIDUAL = 1e-10
 
 
 def _line(label: str, value: str, target: str, met: bool) -> None:
-    print(f"{label:<92s} {value:>10s}   target {target:<11s} {'met' if met else 'NOT MET'}")
+    print(f"{label:<104s} {value:>10s}   target {target:<11s} {'met' if met else 'NOT MET'}")
 
 
 def _cpu_s() -> float:
@@ -163,7 +163,7 @@ def main() -> None:
                    else f"WORKERS={workers} but no fork here: 1 process")
             # what the CPU time allows when every worker has a core of its own (on a shared
             # machine the wall time can be far from it; the target is on the wall time)
-            bound = f"; {workers * args.n / cpu / 1e6:.2f}e6/s on idle cores" if workers > 1 else ""
+            bound = f"; {workers * args.n / cpu / 1e6:.2f}e6/s if idle" if workers > 1 else ""
             _line(f"vectorised, {label}, {how} "
                   f"({np.count_nonzero(r.ok) / args.n:.0%} assemble; CPU {cpu / args.n * 1e9:.0f} ns/solve{bound})",
                   f"{per_s / 1e6:.2f}e6/s", f">= {target / 1e6:g}e6/s", per_s >= target)
