@@ -33,9 +33,14 @@ from .geometry import as_finite
 
 #: The app's own directory: its notebook and its Voila page template ship there.
 UI_DIR = Path(__file__).resolve().parent / "ui"
-#: ``dws-nb serve``: kernels kept pre-heated, seconds before an idle kernel of a closed page
-#: is shut down, and the longest time between two culling checks (s).
+#: ``dws-nb serve``: kernels kept pre-heated; seconds after a page took the pre-heated kernel
+#: before the next one starts (Voila's default, 1 s, starts it while the page still loads: on
+#: two cores that kernel's start and notebook run competed with the page, whose time from
+#: websocket to drawn linkage was 1.23 s instead of 0.94 s, medians of 4 A/B cold loads);
+#: seconds before an idle kernel of a closed page is shut down, and the longest time between
+#: two culling checks (s).
 SERVE_POOL_SIZE = 1
+SERVE_FILL_DELAY_S = 3.0
 SERVE_CULL_IDLE_S = 120.0
 SERVE_CULL_INTERVAL_S = 30
 #: Lab extensions the app's page does not need (Notebook 7's logs an error in Voila; the
@@ -266,6 +271,9 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--pool-size", type=int, default=SERVE_POOL_SIZE,
                    help="kernels kept pre-heated (the app already built) for the next pages; "
                         f"default {SERVE_POOL_SIZE}")
+    v.add_argument("--fill-delay", type=float, default=SERVE_FILL_DELAY_S, metavar="SECONDS",
+                   help="seconds after a page took the pre-heated kernel before the next one starts; "
+                        f"default {SERVE_FILL_DELAY_S:g}")
     v.add_argument("--cull-idle", type=float, default=SERVE_CULL_IDLE_S, metavar="SECONDS",
                    help="shut down the kernel of a closed page after this many idle seconds; "
                         f"default {SERVE_CULL_IDLE_S:g}")
@@ -340,6 +348,8 @@ def serve_command(nb: Path, args) -> tuple[list[str], dict[str, str]]:
     """
     if args.pool_size < 0:
         raise UsageError(f"--pool-size must be >= 0, got {args.pool_size}")
+    if not (math.isfinite(args.fill_delay) and args.fill_delay >= 0):
+        raise UsageError(f"--fill-delay must be a number of seconds >= 0, got {args.fill_delay}")
     if not (math.isfinite(args.cull_idle) and args.cull_idle > 0):
         raise UsageError(f"--cull-idle must be a positive number of seconds, got {args.cull_idle}")
     pools = json.dumps({"default": {"pool_size": args.pool_size}})
@@ -348,6 +358,7 @@ def serve_command(nb: Path, args) -> tuple[list[str], dict[str, str]]:
            f"--Voila.ip={args.host}", "--template=dws",
            f"--VoilaConfiguration.preheat_kernel={args.pool_size > 0}",
            f"--VoilaKernelManager.kernel_pools_config={pools}",
+           f"--VoilaKernelManager.fill_delay={args.fill_delay:g}",
            f"--MappingKernelManager.cull_idle_timeout={args.cull_idle:g}",
            f"--MappingKernelManager.cull_interval={interval}",
            "--MappingKernelManager.cull_connected=False",

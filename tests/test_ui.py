@@ -617,9 +617,10 @@ def test_serve_preheats_culls_and_uses_the_offline_template():
     assert "--VoilaConfiguration.preheat_kernel=True" in cmd and "--template=dws" in cmd
     assert '--VoilaKernelManager.kernel_pools_config={"default": {"pool_size": 1}}' in cmd
     assert "--MappingKernelManager.cull_idle_timeout=30" in cmd and "--MappingKernelManager.cull_connected=False" in cmd
+    assert f"--VoilaKernelManager.fill_delay={cli.SERVE_FILL_DELAY_S:g}" in cmd  # the next kernel waits for the page
     template = Path(env["JUPYTER_PATH"].split(":")[0]) / "voila" / "templates" / "dws" / "index.html.j2"
     assert template.is_file() and "https://" not in template.read_text()  # links nothing outside
-    for bad in (["--pool-size", "-1"], ["--cull-idle", "0"]):
+    for bad in (["--pool-size", "-1"], ["--cull-idle", "0"], ["--fill-delay", "-1"], ["--fill-delay", "nan"]):
         with pytest.raises(cli.UsageError):
             cli.serve_command(cli.explorer_notebook(), cli._parser().parse_args(["serve", *bad]))
     assert cli.main(["serve", "--notebook", "/nowhere.ipynb"]) == 2
