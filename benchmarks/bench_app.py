@@ -1,11 +1,16 @@
 """Latency of the app in headless Chromium against ``dws-nb serve``: prints figures next to
 their targets, asserts nothing.
 
-    python benchmarks/bench_app.py [--steps 30] [--soak 1000]
+    python benchmarks/bench_app.py [--steps 30] [--soak 1000] [--cold 5]
 
 - page load to a drawn linkage through ``dws-nb serve``: cold (the first page of a fresh
-  browser profile on a fresh server, its kernel pre-heated by the pool) and warm (a second
-  page, browser cache filled);
+  browser profile, its kernel pre-heated by the pool: the first page of a fresh server, then
+  ``--cold`` - 1 more, each in a new profile once the pool is filled again; median) and warm
+  (a second page, browser cache filled).  Two clocks: the wall clock of the test driver
+  (navigation to the driver seeing the drawn canvas, as before) and the page's own (navigation
+  start to the animation frame that first showed the drawn linkage, and the whole page:
+  sliders, readout, curves; ``app_harness.FRAME_PROBE``), with the moment the page opened
+  its websocket (the front-end's own boot, the same for any notebook);
 - paper tab: a value typed into a slider box -> readout updated (a MutationObserver on the
   readout) and -> canvas redrawn (the first WebGL draw call after the Enter key), p50/p95;
 - hardpoint tab: travel or rack -> outputs table updated and -> curves redrawn (both charts'
@@ -17,6 +22,12 @@ their targets, asserts nothing.
 - a random soak (keyboard steps on random sliders): whether the page answers after it and
   shows a fresh solve's numbers.
 
+    python benchmarks/bench_app.py --floor 5
+
+measures the floor of the stack instead: cold loads of pages with one HTML widget, with one
+pythreejs renderer (a line), with one bqplot figure, and of the app, each through ``dws-nb
+serve`` (same template, preload list and pool), interleaved round by round; medians.
+
     python benchmarks/bench_app.py --record-preload
 
 records the scripts a cold page asks for (served without preload links) into the list that
@@ -27,8 +38,10 @@ of a widget library (``tests/test_ui.py`` says when the list no longer matches).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -37,8 +50,8 @@ import numpy as np
 from dws_nb.cli import PRELOAD_LIST
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from app_harness import (browser, drag_slider, fresh_solve_mismatch, open_app, playwright_session,  # noqa: E402
-                         random_key_moves, settle_ms, voila_server, wait_for_pool)
+from app_harness import (browser, drag_slider, fresh_solve_mismatch, open_app, page_times,  # noqa: E402
+                         playwright_session, random_key_moves, settle_ms, voila_server, wait_for_pool)
 
 TARGETS = {"paper_readout": 40, "paper_canvas": 50, "hp_table": 60, "hp_curves": 100, "drag_settle": 150, "cold": 2.0,
            "hp_tornado": 100}
@@ -116,22 +129,108 @@ def record_preload() -> None:
     print(f"{len(scripts)} scripts written to {PRELOAD_LIST}")
 
 
+#: The floor pages: a notebook each, and the part of the page that tells it is shown.
+FLOOR_PAGES = {
+    "one HTML widget": ("import ipywidgets as w\nw.HTML('hello').add_class('dws-readout')", "readout"),
+    "one pythreejs renderer": (
+        "import numpy as np, pythreejs as t\ncam = t.PerspectiveCamera(position=(0, 0, 5))\n"
+        "line = t.LineSegments(t.BufferGeometry(attributes={'position': t.BufferAttribute(\n"
+        "    array=np.array([[0, 0, 0], [1, 1, 0]], dtype=np.float32))}), t.LineBasicMaterial(color='red'))\n"
+        "t.Renderer(camera=cam, scene=t.Scene(children=[cam, line]), width=720, height=540,\n"
+        "           antialias=True).add_class('dws-scene')", "scene"),
+    "one bqplot figure": (
+        "import bqplot as bq, ipywidgets as w\nxs, ys = bq.LinearScale(), bq.LinearScale()\n"
+        "bq.Figure(marks=[bq.Lines(x=[0, 1, 2], y=[0, 1, 4], scales={'x': xs, 'y': ys})],\n"
+        "          axes=[bq.Axis(scale=xs), bq.Axis(scale=ys, orientation='vertical')],\n"
+        "          layout=w.Layout(width='600px', height='300px')).add_class('dws-curves')", "curves"),
+    "the app": (None, None),
+}
+
+
+def quiet_pools(logs_fills) -> None:
+    """Wait until every server's pool is filled ``fills`` times (``(log, fills)`` pairs) and
+    its kernel has run the notebook: no kernel start competes with the next page load."""
+    for log, fills in logs_fills:
+        wait_for_pool(log, fills=fills)
+    time.sleep(2)
+
+
+def cold_load(pw, url: str, parts=("scene", "readout", "sliders", "curves")) -> dict[str, float]:
+    """One cold page load (a fresh browser profile, the pool's kernel pre-heated): the driver's
+    wall clock to the drawn canvas (``wall``, only with a scene) and the page's own times."""
+    with browser(1440, 900, pw=pw) as ctx:
+        page = ctx.pages[0] if ctx.pages else ctx.new_page()
+        if "scene" in parts:
+            wall = open_app(page, url)
+        else:
+            wall = page.goto(url, wait_until="domcontentloaded") and None
+        out = page_times(page, parts)
+    if wall is not None:
+        out["wall"] = wall
+    return out
+
+
+def _median(loads: list[dict], key: str) -> float:
+    return float(np.median([d[key] for d in loads]))
+
+
+def floor(rounds: int) -> None:
+    """Cold loads of the floor pages and of the app, interleaved; medians (s)."""
+    folder = Path(tempfile.mkdtemp(prefix="dws-floor-"))
+    with contextlib.ExitStack() as stack:
+        servers = {}
+        for name, (source, _) in FLOOR_PAGES.items():
+            extra = ()
+            if source is not None:
+                nb = folder / f"floor{len(servers)}.ipynb"
+                nb.write_text(json.dumps({"cells": [{"cell_type": "code", "execution_count": None, "id": "c1",
+                                                     "metadata": {}, "outputs": [], "source": source}],
+                                          "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                                      "language": "python"}},
+                                          "nbformat": 4, "nbformat_minor": 5}))
+                extra = (f"--notebook={nb}",)
+            servers[name] = stack.enter_context(voila_server(extra=extra))
+        pw = stack.enter_context(playwright_session())
+        loads = {name: [] for name in FLOOR_PAGES}
+        fills = {name: 1 for name in FLOOR_PAGES}
+        for _ in range(rounds):
+            for name, (_, part) in FLOOR_PAGES.items():
+                quiet_pools((servers[n][1], f) for n, f in fills.items())
+                loads[name].append(cold_load(pw, servers[name][0], (part,) if part else
+                                             ("scene", "readout", "sliders", "curves")))
+                fills[name] += 1
+    print(f"cold page loads through dws-nb serve, median of {rounds} (interleaved), seconds after navigation start:")
+    for name, (_, part) in FLOOR_PAGES.items():
+        ls, key = loads[name], part or "scene"
+        extra = f", whole page {_median(ls, 'ready'):.2f} s" if part is None else ""
+        wall = f", driver's wall clock {_median(ls, 'wall'):.2f} s" if "wall" in ls[0] else ""
+        each = ", ".join(f"{d[key]:.2f}" for d in ls)
+        print(f"  {name:<24} websocket opened {_median(ls, 'socket'):.2f} s, shown {_median(ls, key):.2f} s{extra}"
+              f"{wall} (each: {each})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--soak", type=int, default=1000)
     ap.add_argument("--record-preload", action="store_true", help="record the scripts to preload, then stop")
+    ap.add_argument("--cold", type=int, default=5, help="cold page loads (fresh profiles) for the median")
+    ap.add_argument("--floor", type=int, metavar="ROUNDS", help="measure the stack's floor pages, then stop")
     args = ap.parse_args()
     if args.record_preload:
         record_preload()
+        return
+    if args.floor:
+        floor(args.floor)
         return
     with voila_server() as (url, log), playwright_session() as pw:
         wait_for_pool(log)
         time.sleep(3)  # the pool's kernel has run the notebook
         with browser(1440, 900, pw=pw) as ctx:
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
-            cold = open_app(page, url)
-            page.wait_for_timeout(1000)
+            wall = open_app(page, url)
+            colds = [dict(page_times(page), wall=wall)]
+            quiet_pools([(log, 2)])  # the pool's next kernel started (``dws-nb serve --fill-delay``) and ran the app
             paper = [step(page, PAPER, "beta", round(float(v), 3), [f"{PAPER} .dws-readout"], True)
                      for v in np.linspace(-0.7, 0.1, args.steps)]
             page.locator(".lm-TabBar-tabLabel", has_text="Hardpoints (mm)").first.click()
@@ -154,12 +253,14 @@ def main() -> None:
             t0 = time.perf_counter()
             answer = step(page, PAPER, "beta", -0.25, [f"{PAPER} .dws-readout"], False)[f"{PAPER} .dws-readout"]
             responsive = time.perf_counter() - t0
-        wait_for_pool(log)
-        time.sleep(2)
+        for k in range(args.cold - 1):
+            quiet_pools([(log, k + 2)])
+            colds.append(cold_load(pw, url))
+        quiet_pools([(log, args.cold + 1)])
         with browser(1440, 900, pw=pw) as ctx:
             page = ctx.pages[0] if ctx.pages else ctx.new_page()
             open_app(page, url)  # fills the cache
-            page.wait_for_timeout(3000)  # the pool is filled again
+            quiet_pools([(log, args.cold + 2)])
             warm = open_app(page, url)
     print(_line("paper: slider -> readout", [s[f"{PAPER} .dws-readout"] for s in paper], TARGETS["paper_readout"]))
     print(_line("paper: slider -> canvas redrawn", [s["canvas"] for s in paper], TARGETS["paper_canvas"]))
@@ -175,8 +276,14 @@ def main() -> None:
               f"final state {'equals' if ok else 'DIFFERS FROM'} a fresh solve")
     print(f"soak of {args.soak} random moves: {soak_s:.1f} s, then {'equals' if soak_ok else 'DIFFERS FROM'} a fresh "
           f"solve; the next change answered in {answer:.0f} ms ({responsive:.2f} s with typing)")
-    print(f"page load to a drawn linkage via dws-nb serve: cold {cold:.2f} s (target <= {TARGETS['cold']:g} s: "
-          f"{'meets' if cold <= TARGETS['cold'] else 'MISSES'}), warm {warm:.2f} s")
+    cold = _median(colds, "wall")
+    each = ", ".join(f"{d['wall']:.2f}" for d in colds)
+    print(f"page load to a drawn linkage via dws-nb serve: cold {cold:.2f} s, median of {len(colds)} fresh profiles "
+          f"(target <= {TARGETS['cold']:g} s: {'meets' if cold <= TARGETS['cold'] else 'MISSES'}; the first page of "
+          f"the server {colds[0]['wall']:.2f} s; each: {each}), warm {warm:.2f} s")
+    print(f"  the same cold loads on the page's clock (medians): websocket opened {_median(colds, 'socket'):.2f} s "
+          f"(the front-end's own boot), linkage shown {_median(colds, 'scene'):.2f} s, whole page (sliders, readout, "
+          f"curves) {_median(colds, 'ready'):.2f} s")
 
 
 if __name__ == "__main__":

@@ -56,6 +56,38 @@ DRAW_PROBE = """
 """
 
 
+#: When the page showed what: per part, the time (ms after navigation start) of the first
+#: animation frame at which it was on the page (the scene: its canvas attached after a WebGL
+#: draw), and when the page opened its first websocket (the end of the front-end's own boot).
+#: An animation frame runs only once the main thread is free, so it is the frame that shows it.
+#: Long tasks of the main thread are kept (``__dwsLong``): :func:`page_times` tells from them when
+#: the page answered input again after it was drawn.
+FRAME_PROBE = """
+(() => {
+  window.__dwsShown = {}; window.__dwsLong = [];
+  new PerformanceObserver((list) => {
+    for (const e of list.getEntries()) window.__dwsLong.push([e.startTime, e.startTime + e.duration]);
+  }).observe({type: 'longtask', buffered: true});
+  const WS = window.WebSocket;
+  window.WebSocket = class extends WS {
+    constructor(...args) { super(...args); if (window.__dwsSocketAt === undefined) window.__dwsSocketAt = performance.now(); }
+  };
+  const parts = {scene: '.dws-scene canvas', readout: '.dws-readout', sliders: '.dws-slider .noUi-handle',
+                 curves: '.dws-curves svg path.line'};
+  const look = () => {
+    const now = performance.now();  // not the frame's time stamp: that can be older than this run
+    for (const [k, sel] of Object.entries(parts)) {
+      if (window.__dwsShown[k] === undefined && document.querySelector(sel) && (k !== 'scene' || window.__dwsDraws > 0)) {
+        window.__dwsShown[k] = now;
+      }
+    }
+    if (Object.keys(window.__dwsShown).length < Object.keys(parts).length) requestAnimationFrame(look);
+  };
+  requestAnimationFrame(look);
+})();
+"""
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -112,14 +144,15 @@ def voila_server(log_path: Path | None = None, extra: tuple[str, ...] = ()):
         shutil.rmtree(cwd, ignore_errors=True)
 
 
-def wait_for_pool(log_path: Path, timeout: float = 60.0) -> None:
-    """Wait until Voila says its kernel pool is filled (the app pre-built in a kernel)."""
+def wait_for_pool(log_path: Path, timeout: float = 60.0, fills: int = 1) -> None:
+    """Wait until Voila said ``fills`` times that its kernel pool is filled (the app pre-built
+    in a kernel): once after start, once more after each page took the pooled kernel."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if "is filled with" in Path(log_path).read_text():
+        if Path(log_path).read_text().count("is filled with") >= fills:
             return
         time.sleep(0.1)
-    raise TimeoutError(f"the kernel pool was not filled after {timeout} s")
+    raise TimeoutError(f"the kernel pool was not filled {fills} time(s) after {timeout} s")
 
 
 class Watch:
@@ -171,6 +204,7 @@ def browser(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = (), 
             profile, executable_path=CHROMIUM, headless=True, args=[*CHROMIUM_FLAGS, *flags],
             viewport={"width": width, "height": height})
         ctx.add_init_script(DRAW_PROBE)
+        ctx.add_init_script(FRAME_PROBE)
         try:
             yield ctx
         finally:
@@ -194,6 +228,34 @@ def open_app(page, url: str, timeout_ms: float = 60_000) -> float:
     page.wait_for_selector(".dws-scene canvas", timeout=timeout_ms)
     page.wait_for_function("window.__dwsDraws > 0", timeout=timeout_ms)
     return time.monotonic() - t0
+
+
+#: A main thread without a long task (> 50 ms) for this long answers input (ms; Lighthouse's
+#: "time to interactive" asks for 5 s of quiet and no network; a page of widgets has its websocket).
+QUIET_MS = 500
+
+
+def page_times(page, parts: tuple[str, ...] = ("scene", "readout", "sliders", "curves"),
+               timeout_ms: float = 60_000) -> dict[str, float]:
+    """Seconds after navigation start (the page's clock, :data:`FRAME_PROBE`) of the frame that
+    first showed each of ``parts``, ``"ready"`` (all of them), ``"answers"`` (the end of the long
+    tasks that follow it: the page answers input from then on) and ``"socket"`` (first websocket)."""
+    page.wait_for_function("(ps) => ps.every(k => window.__dwsShown[k] !== undefined)", arg=list(parts),
+                           timeout=timeout_ms)
+    page.wait_for_timeout(QUIET_MS + 200)
+    shown, socket, long = page.evaluate("[window.__dwsShown, window.__dwsSocketAt, window.__dwsLong]")
+    # the frame whose animation callbacks saw a part is on screen once its task has ended
+    spans = sorted(long)
+    out = {k: max([shown[k]] + [e for s, e in spans if s <= shown[k] <= e]) / 1e3 for k in parts}
+    out["ready"] = max(out.values())
+    if socket is not None:
+        out["socket"] = socket / 1e3
+    busy_until = shown_ms = out["ready"] * 1e3  # the end of the run of long tasks after it (gaps < QUIET_MS)
+    for start, end in spans:
+        if end > busy_until and start < busy_until + QUIET_MS:
+            busy_until = end
+    out["answers"] = max(busy_until, shown_ms) / 1e3
+    return out
 
 
 def pixel_stats(page, selector: str, colours: dict[str, tuple[int, int, int]], tol: int = 40) -> dict:
