@@ -211,9 +211,14 @@ class SuspensionScene:
         self.overlays = {"axis": _Overlay(1, 1, AXIS_COLOUR), "ic": _Overlay(2, 2, IC_COLOUR),
                          "rc": _Overlay(1, 1, RC_COLOUR)}
 
+        # the floor in vertex colours: the axes' shader program (each distinct program costs a slow
+        # compile in a software renderer at page load: 5 programs were 4)
         self._floor_pos = three.BufferAttribute(array=self._floor())
-        floor = three.LineSegments(three.BufferGeometry(attributes={"position": self._floor_pos}),
-                                   three.LineBasicMaterial(color=FLOOR))
+        floor_rgb = np.tile(np.array([int(FLOOR[k:k + 2], 16) for k in (1, 3, 5)], np.float32) / 255.0,
+                            (len(self._floor_pos.array), 1))
+        floor = three.LineSegments(three.BufferGeometry(attributes={
+            "position": self._floor_pos, "color": three.BufferAttribute(array=floor_rgb)}),
+            three.LineBasicMaterial(vertexColors="VertexColors"))
         floor.frustumCulled = False
         self.axes = three.AxesHelper(1.0)
         self.labels = [self._label(text) for text, _ in layout.labels]
