@@ -10,7 +10,9 @@ their targets, asserts nothing.
   (navigation to the driver seeing the drawn canvas, as before) and the page's own (navigation
   start to the animation frame that first showed the drawn linkage, and the whole page:
   sliders, readout, curves; ``app_harness.FRAME_PROBE``), with the moment the page opened
-  its websocket (the front-end's own boot, the same for any notebook);
+  its websocket (the front-end's own boot, the same for any notebook), and the CPU seconds
+  of all the browser's processes for the load (a measure of work that the other programs of
+  a shared machine inflate much less than the clocks);
 - paper tab: a value typed into a slider box -> readout updated (a MutationObserver on the
   readout) and -> canvas redrawn (the first WebGL draw call after the Enter key), p50/p95;
 - hardpoint tab: travel or rack -> outputs table updated and -> curves redrawn (both charts'
@@ -22,11 +24,15 @@ their targets, asserts nothing.
 - a random soak (keyboard steps on random sliders): whether the page answers after it and
   shows a fresh solve's numbers.
 
+Every measurement starts once the server's kernel pool is filled again and its kernel has
+run the notebook (no kernel start competes with it).
+
     python benchmarks/bench_app.py --floor 5
 
 measures the floor of the stack instead: cold loads of pages with one HTML widget, with one
 pythreejs renderer (a line), with one bqplot figure, and of the app, each through ``dws-nb
-serve`` (same template, preload list and pool), interleaved round by round; medians.
+serve`` (same template, preload list and pool), interleaved round by round; medians of the
+page's clock and of the browser's CPU seconds.
 
     python benchmarks/bench_app.py --record-preload
 
@@ -46,6 +52,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 
 from dws_nb.cli import PRELOAD_LIST
 
@@ -155,16 +162,34 @@ def quiet_pools(logs_fills) -> None:
     time.sleep(2)
 
 
+def browser_cpu_s(profile: str) -> float:
+    """CPU seconds (user + system) so far of the Chromium started with ``profile`` and all its
+    processes (renderer, GPU, network): the work of a page load, whatever else the machine runs."""
+    total = 0.0
+    for proc in psutil.process_iter(["cmdline"]):
+        if any(profile in a for a in proc.info["cmdline"] or ()):
+            with contextlib.suppress(psutil.Error):
+                for p in (proc, *proc.children(recursive=True)):
+                    t = p.cpu_times()
+                    total += t.user + t.system
+            break
+    return total
+
+
 def cold_load(pw, url: str, parts=("scene", "readout", "sliders", "curves")) -> dict[str, float]:
     """One cold page load (a fresh browser profile, the pool's kernel pre-heated): the driver's
-    wall clock to the drawn canvas (``wall``, only with a scene) and the page's own times."""
+    wall clock to the drawn canvas (``wall``, only with a scene), the page's own times, and the
+    browser's CPU seconds from navigation to the end of them (``cpu``)."""
     with browser(1440, 900, pw=pw) as ctx:
         page = ctx.pages[0] if ctx.pages else ctx.new_page()
+        profile = ctx.profile_dir
+        cpu0 = browser_cpu_s(profile)
         if "scene" in parts:
             wall = open_app(page, url)
         else:
             wall = page.goto(url, wait_until="domcontentloaded") and None
         out = page_times(page, parts)
+        out["cpu"] = browser_cpu_s(profile) - cpu0
     if wall is not None:
         out["wall"] = wall
     return out
@@ -206,7 +231,7 @@ def floor(rounds: int) -> None:
         wall = f", driver's wall clock {_median(ls, 'wall'):.2f} s" if "wall" in ls[0] else ""
         each = ", ".join(f"{d[key]:.2f}" for d in ls)
         print(f"  {name:<24} websocket opened {_median(ls, 'socket'):.2f} s, shown {_median(ls, key):.2f} s{extra}"
-              f"{wall} (each: {each})")
+              f"{wall}; browser CPU {_median(ls, 'cpu'):.2f} s (each shown: {each})")
 
 
 def main() -> None:
@@ -283,7 +308,8 @@ def main() -> None:
           f"the server {colds[0]['wall']:.2f} s; each: {each}), warm {warm:.2f} s")
     print(f"  the same cold loads on the page's clock (medians): websocket opened {_median(colds, 'socket'):.2f} s "
           f"(the front-end's own boot), linkage shown {_median(colds, 'scene'):.2f} s, whole page (sliders, readout, "
-          f"curves) {_median(colds, 'ready'):.2f} s")
+          f"curves) {_median(colds, 'ready'):.2f} s" + (f"; the browser's CPU time for a cold load (all its processes) "
+                                                      f"{_median(colds[1:], 'cpu'):.2f} s" if colds[1:] else ""))
 
 
 if __name__ == "__main__":

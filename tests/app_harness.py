@@ -205,6 +205,7 @@ def browser(width: int = 1700, height: int = 1300, flags: tuple[str, ...] = (), 
             viewport={"width": width, "height": height})
         ctx.add_init_script(DRAW_PROBE)
         ctx.add_init_script(FRAME_PROBE)
+        ctx.profile_dir = profile
         try:
             yield ctx
         finally:
