@@ -52,6 +52,7 @@ def test_infeasible_setting_shows_the_message_and_a_disconnected_drawing(app):
     app.sliders["xRodout"].value = 0.2
     assert "INFEASIBLE" in app.status.value and "tie-rod loop" in app.status.value
     assert "misses by 1.27" in app.status.value
+    assert app.status.value.lower().count("infeasible") == 1  # the badge, not the reason's first word again
     rod_gap = np.linalg.norm(_scene_point(app, "Rodout") - _scene_point(app, "UprightS"))
     assert rod_gap == pytest.approx(1.27, abs=0.01)  # the open joint is drawn open
     assert tuple(app.scene._joint_col.array[JOINT_INDEX["Rodout"]]) == pytest.approx(ORANGE)

@@ -208,8 +208,12 @@ STATUS_STYLE = {
 def status_html(kind: str, text: str, details: list[str] | tuple[str, ...] = ()) -> str:
     """The status line: the kind in capitals on its colour, then the sentence (it wraps).
 
-    ``details``, when given, are listed under a "show all" toggle, closed at first.
+    ``details``, when given, are listed under a "show all" toggle, closed at first.  A sentence
+    that starts with the kind itself ("Infeasible: ...", as the solvers word their reasons) is
+    shown without it, so the badge does not say it twice.
     """
+    if text[:len(kind) + 2].lower() == f"{kind.lower()}: ":
+        text = text[len(kind) + 2:]
     more = ""
     if details:
         items = "".join(f"<li>{html.escape(d)}</li>" for d in details)
