@@ -29,7 +29,7 @@ three, found by sampling then bracketing:
   successive parabolic steps and, if it reaches zero (a loop that opens and closes again,
   or only touches its toggle, or a fold of the travel, between two samples), brackets an
   earlier end;
-- the end is the root of its condition in the bracket, by Illinois regula falsi in
+- the end is the root of its condition in the bracket, by Chandrupatla's method in
   ``xi`` to :data:`REACH_TOL_XI`, on the side where the condition still holds; before a
   tie-rod toggle (where the pose goes like the square root of the distance to it) the
   stretch from the last sample is sampled again, regular in that square root, for a fold.
@@ -85,7 +85,8 @@ MARGIN_RESOLUTION_MM = 1e-12
 FOLD_TOL_XI = 1e-10
 #: ... or until the travel there is within this (mm) of the extremum's.
 FOLD_TRAVEL_TOL_MM = 1e-12
-#: Illinois steps per end (superlinear: ~10 suffice from a sample cell).
+#: Root-finding steps per end (superlinear: ~5 suffice from a sample cell; bisection from a
+#: cell to REACH_TOL_XI takes ~45).
 ROOT_STEPS = 80
 #: A local minimum of a sampled condition that could reach zero is refined by at most this
 #: many successive parabolic (or golden-section) steps.
@@ -142,43 +143,47 @@ def _value(o, g, x):
     return (g(x),)
 
 
-def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, wtol=0.0):
+def _root(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, wtol=0.0):
     """A root of ``g`` between ``a`` and ``b`` where ``ga > 0 >= gb``: the point on the
     side where ``g > 0`` within ``tol`` of it (or where ``g <= gtol``, or ``g |b - a| <=
-    wtol``), and ``g`` there."""
-    last = 0  # which side moved last: +1 a, -1 b
-    width = width2 = abs(b - a)  # the bracket's width now and two steps before
-    for step in range(ROOT_STEPS):
-        denom = ga - gb
-        c = o.div(a * gb - b * ga, -denom, math.nan)
-        lo, hi = o.minimum(a, b), o.maximum(a, b)
-        # bisect where regula falsi has not halved the bracket in two steps (a far end
-        # whose value dwarfs the other's, as next to a toggle, makes it crawl)
-        slow = o.and_(step % 2 == 0, step > 0, abs(b - a) > 0.5 * width2)
-        inside = o.and_(c > lo, c < hi, o.not_(slow))
-        c = o.where(inside, c, o.where(o.and_(gb == 0.0, o.not_(slow)), b, 0.5 * (a + b)))  # gb == 0: b is a root
-        # at least half the tolerance from either end, so that the bracket closes once one
-        # end has converged (else regula falsi creeps up on it)
-        h = 0.5 * tol
-        c = o.maximum(o.minimum(c, hi - h), lo + h)
-        gc = g(c)
-        pos = gc > 0.0
-        a, ga, gb = o.where(pos, c, a), o.where(pos, gc, ga), o.where(o.and_(pos, last == 1), 0.5 * gb, gb)
-        neg = o.not_(pos)
-        b, gb, ga = o.where(neg, c, b), o.where(neg, gc, gb), o.where(o.and_(neg, last == -1), 0.5 * ga, ga)
-        last = o.where(pos, 1, -1)
-        if step % 2 == 0:
-            width2, width = width, abs(b - a)
-        done = o.or_(abs(b - a) <= tol, ga <= gtol, ga * abs(b - a) <= wtol)
+    wtol``), and ``g`` there.
+
+    Chandrupatla's method: a secant step from the bracket first, then inverse quadratic
+    interpolation through the last three points where they justify it (else bisection),
+    each step at least half the tolerance inside the bracket, so that it closes once one end
+    has converged.  Rows that are done keep their bracket while the others go on."""
+    x1, f1, x2, f2, x3, f3 = b, gb, a, ga, a, ga  # x1 the newest point, x2 the bracket's other end
+    t = o.div(gb, gb - ga, 0.5)  # secant: the fraction of the way from x1 to x2
+    done = False
+    xp, fp = a, ga
+    for _ in range(ROOT_STEPS):
+        tlim = o.minimum(o.div(0.5 * tol, abs(x2 - x1), 0.5), 0.5)
+        t = o.minimum(o.maximum(t, tlim), 1.0 - tlim)
+        xt = x1 + t * (x2 - x1)
+        ft = g(xt)
+        same = (ft > 0.0) == (f1 > 0.0)  # xt replaces x1 as the bracket's end on its side
+        new = (xt, ft, o.where(same, x2, x1), o.where(same, f2, f1), o.where(same, x1, x2), o.where(same, f1, f2))
+        x1, f1, x2, f2, x3, f3 = o.select(done, (x1, f1, x2, f2, x3, f3), new)
+        pos = f1 > 0.0
+        xp, fp = o.where(pos, x1, x2), o.where(pos, f1, f2)
+        width = abs(x2 - x1)
+        done = o.or_(done, width <= tol, fp <= gtol, fp * width <= wtol)
         if (done.all() if o.is_array else done):
             break
-    return a, ga
+        # inverse quadratic interpolation where the three points are close enough to a line
+        xi = o.div(x1 - x2, x3 - x2, math.nan)
+        phi = o.div(f1 - f2, f3 - f2, math.nan)
+        iqi = o.and_(phi * phi < xi, (1.0 - phi) * (1.0 - phi) < 1.0 - xi)
+        q = o.div(f1, f2 - f1, 0.0) * o.div(f3, f2 - f3, 0.0) \
+            + o.div(x3 - x1, x2 - x1, 0.0) * o.div(f1, f3 - f1, 0.0) * o.div(f2, f3 - f2, 0.0)
+        t = o.where(iqi, q, 0.5)
+    return xp, fp
 
 
-def _illinois_fold(o, g, a, b, ga, gb):
-    """:func:`_illinois` for an extremum of the travel: ``g`` is d travel / d xi, so the
+def _root_fold(o, g, a, b, ga, gb):
+    """:func:`_root` for an extremum of the travel: ``g`` is d travel / d xi, so the
     travel at the root differs from that at ``a`` by about ``g |b - a|``."""
-    return _illinois(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0, FOLD_TRAVEL_TOL_MM)
+    return _root(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0, FOLD_TRAVEL_TOL_MM)
 
 
 def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
@@ -248,7 +253,7 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
             ends.append((E, _HALF_TURN))
             continue
         a0, fa0 = float(xi[first - 1]), float(f[first - 1])
-        xe = float(xb) if gb > 0.0 else _illinois(o, g, a0, float(xb), fa0, float(gb))[0]
+        xe = float(xb) if gb > 0.0 else _root(o, g, a0, float(xb), fa0, float(gb))[0]
         ends.append((float(_theta(0.0, E, xe)), _UPPER))
     (e_hi, k_hi), (e_lo, k_lo) = ends
     return e_lo, e_hi, k_lo, k_hi
@@ -375,7 +380,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
         xe[sel[touch]] = b[sel[touch]]
         sel = sel[~touch]
         args = (m, ck, A[sel], E[sel], racks[sel])
-        xe[sel] = _batch(*args, _illinois_fold if ck == _EXTREMUM else _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
+        xe[sel] = _batch(*args, _root_fold if ck == _EXTREMUM else _root, a[sel], b[sel], ga[sel], gb[sel])[0]
     xe[empty] = 0.0
     th_end = _theta(A, E, xe)
     cell = np.flatnonzero(kind == _CELL)
