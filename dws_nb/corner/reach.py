@@ -86,14 +86,19 @@ FOLD_TOL_XI = 1e-10
 #: ... or until the travel there is within this (mm) of the extremum's.
 FOLD_TRAVEL_TOL_MM = 1e-12
 #: Root-finding steps per end (superlinear: ~5 suffice from a sample cell; bisection from a
-#: cell to REACH_TOL_XI takes ~45).
+#: cell to REACH_TOL_XI takes ~45)...
 ROOT_STEPS = 80
+#: ... each at least this fraction of the tolerance from the bracket's newest point (the
+#: bracket closes in one step once that point has converged).
+ROOT_MIN_STEP = 0.99
 #: A local minimum of a sampled condition that could reach zero is refined by at most this
 #: many successive parabolic (or golden-section) steps.
 DIP_STEPS = 12
 #: Problems solved one by one in Python floats below this count (a numpy call costs as
-#: much as ~20 scalar poses).
+#: much as ~20 scalar poses)...
 SCALAR_BELOW = 12
+#: ... and poses evaluated one by one below this count.
+SCALAR_POSES = 16
 #: Reaches cached per design (racks); the cache is emptied when full.
 CACHE_RACKS = 4096
 #: Racks whose reaches are found in one vectorised block...
@@ -150,14 +155,16 @@ def _root(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, wtol=
 
     Chandrupatla's method: a secant step from the bracket first, then inverse quadratic
     interpolation through the last three points where they justify it (else bisection),
-    each step at least half the tolerance inside the bracket, so that it closes once one end
-    has converged.  Rows that are done keep their bracket while the others go on."""
+    each step at least :data:`ROOT_MIN_STEP` of the tolerance inside the bracket, so that it
+    closes once one end has converged (and crosses ``g``'s round-off, where the interpolation
+    points at the newest point, in few steps).  Rows that are done keep their bracket while
+    the others go on."""
     x1, f1, x2, f2, x3, f3 = b, gb, a, ga, a, ga  # x1 the newest point, x2 the bracket's other end
     t = o.div(gb, gb - ga, 0.5)  # secant: the fraction of the way from x1 to x2
     done = False
     xp, fp = a, ga
     for _ in range(ROOT_STEPS):
-        tlim = o.minimum(o.div(0.5 * tol, abs(x2 - x1), 0.5), 0.5)
+        tlim = o.minimum(o.div(ROOT_MIN_STEP * tol, abs(x2 - x1), 0.5), 0.5)
         t = o.minimum(o.maximum(t, tlim), 1.0 - tlim)
         xt = x1 + t * (x2 - x1)
         ft = g(xt)
@@ -259,15 +266,15 @@ def upper_run(m: _Model) -> tuple[float, float, int, int]:
     return e_lo, e_hi, k_lo, k_hi
 
 
-def _dip_candidates(f: Array, first) -> tuple[Array, Array]:
-    """The samples (rows x columns) that are a local minimum before the first failing one
-    (``first`` per row) and could dip to zero in a neighbouring cell: with at most the
-    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too);
-    their rows and columns."""
-    fa, fm, fb = f[:, :-2], f[:, 1:-1], f[:, 2:]
-    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[1]] < np.reshape(first, (-1, 1)))
-    r, j = np.nonzero(cand)
-    return r, j + 1
+def _dip_candidates(f: Array, first) -> tuple[Array, ...]:
+    """The samples (``(..., rows, columns)``) that are a local minimum before the first
+    failing one (``first`` per row) and could dip to zero in a neighbouring cell: with at
+    most the steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped
+    dip too); their indices (the columns last)."""
+    fa, fm, fb = f[..., :-2], f[..., 1:-1], f[..., 2:]
+    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[-1]] < np.reshape(first, (-1, 1)))
+    *rows, j = np.nonzero(cand)
+    return (*rows, j + 1)
 
 
 #: Column numbers (read-only).
@@ -328,10 +335,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
         th, mt, vz, gu, tr = _side_samples(m, racks[:nr // 2])
     else:
         th = _theta(A[:, None], E[:, None], xi[None, :])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
-        mt, vz, gu = (np.reshape(k[key], th.shape) for key in ("margin_t", "vWz", "gap_u"))
-        tr = np.reshape(k["W"][2], th.shape) - m.W0[2]
+        mt, vz, gu, tr = (np.reshape(v, th.shape) for v in _poses(m, th.reshape(-1), np.repeat(racks, xi.size)))
     fv = vz * (2.0 * np.abs(E - A)[:, None] * (1.0 - xi[None, :]))
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
@@ -353,8 +357,9 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     gb = np.where(kind == _TIE, mt[rows, fc], fv[rows, fc])
     # a loop that opens and closes again (or touches its toggle), or a fold, between two
     # samples before the first failure
-    for ck, floor in ((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)):
-        r, j = _dip_candidates(val[ck], first)
+    c, rc, jc = _dip_candidates(np.stack((mt, fv)), first)
+    for ci, (ck, floor) in enumerate(((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)) if c.size else ()):
+        r, j = rc[c == ci], jc[c == ci]
         if r.size:
             f = val[ck]
             found, x = _batch(m, ck, A[r], E[r], racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
@@ -369,18 +374,18 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     empty = first == 0
     fc = np.minimum(first, n)
     live = (first <= n) & ~empty
-    for ck in (_TIE, _EXTREMUM, _UPPER) if live.any() else ():
-        sel = np.flatnonzero(live & (kind == ck))
-        if not sel.size:
-            continue
-        args = (m, ck, A[sel], E[sel], racks[sel])
+    ends = np.flatnonzero(live)
+    for ck in sorted(set(kind[ends].tolist())):  # (_TIE, _UPPER, _EXTREMUM)
+        sel = ends[kind[ends] == ck]
         if ck == _UPPER:  # (the arc lies inside the upper loop's interval: only at round-off)
+            args = (m, ck, A[sel], E[sel], racks[sel])
             ga[sel], gb[sel] = _batch(*args, _value, a[sel])[0], _batch(*args, _value, b[sel])[0]
         touch = gb[sel] > 0.0
-        xe[sel[touch]] = b[sel[touch]]
-        sel = sel[~touch]
-        args = (m, ck, A[sel], E[sel], racks[sel])
-        xe[sel] = _batch(*args, _root_fold if ck == _EXTREMUM else _root, a[sel], b[sel], ga[sel], gb[sel])[0]
+        if touch.any():
+            xe[sel[touch]] = b[sel[touch]]
+            sel = sel[~touch]
+        xe[sel] = _batch(m, ck, A[sel], E[sel], racks[sel], _root_fold if ck == _EXTREMUM else _root, a[sel], b[sel],
+                         ga[sel], gb[sel])[0]
     xe[empty] = 0.0
     th_end = _theta(A, E, xe)
     cell = np.flatnonzero(kind == _CELL)
@@ -403,14 +408,18 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
             "mt": mt, "gu": gu}
 
 
-def _travel_rate(m: _Model, theta: Array, racks: Array) -> tuple[Array, Array]:
-    """The travel (mm) and d travel / d theta (mm/rad) at these angles and racks."""
-    if theta.size < SCALAR_BELOW:
-        ks = [_kinematics(V.SCALAR, m, float(t), float(r)) for t, r in zip(theta, racks)]
-        return np.array([k["W"][2] - m.W0[2] for k in ks]), np.array([k["vWz"] for k in ks])
+def _poses(m: _Model, theta: Array, racks: Array) -> tuple[Array, Array, Array, Array]:
+    """The tie-rod loop's margin (mm), the travel rate d travel / d theta (mm/rad), the upper
+    loop's gap (mm) and the travel (mm) at these angles and racks (1-D): one by one in Python
+    floats when they are few (below :data:`SCALAR_POSES`), else vectorised."""
+    if theta.size < SCALAR_POSES:
+        ks = [_kinematics(V.SCALAR, m, t, r) for t, r in zip(theta.tolist(), racks.tolist())]
+        z0 = m.W0[2]
+        return (np.array([k["margin_t"] for k in ks]), np.array([k["vWz"] for k in ks]),
+                np.array([k["gap_u"] for k in ks]), np.array([k["W"][2] - z0 for k in ks]))
     with np.errstate(divide="ignore", invalid="ignore"):
         k = _kinematics(V.ARRAY, m, theta, racks)
-    return k["W"][2] - m.W0[2], k["vWz"]
+    return k["margin_t"], k["vWz"], k["gap_u"], k["W"][2] - m.W0[2]
 
 
 def _sides(m: _Model, racks: Array) -> dict:
@@ -424,7 +433,7 @@ def _sides(m: _Model, racks: Array) -> dict:
     E = np.repeat([e_hi, e_lo], nr)
     arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n, sides=True)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
-    tr_end, vz_end = _travel_rate(m, th_end, racks2)
+    vz_end, tr_end = _poses(m, th_end, racks2)[1::2]
     slope_end = np.where(kind == _HALF_TURN, 1.0 / vz_end, np.where(kind == _EXTREMUM, np.nan, 0.0))
     # the samples up to the end, the end repeated beyond it
     last = np.where(first > n, n, first)
