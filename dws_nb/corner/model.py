@@ -181,6 +181,7 @@ def _prepare(d: Design) -> _Model:
     if rate < 0.0:  # orient theta so that + is bump
         e2_l, k_l = V.scale(-1.0, e2_l), V.scale(-1.0, k_l)
         args.update(e2_l=e2_l, k_l=k_l)
+        m = _Model(**args)
     if d.has_damper:
         D0 = _t(d.damper_outer)
         if d.damper_outer_on == "upright":
@@ -189,8 +190,7 @@ def _prepare(d: Design) -> _Model:
             c, e1, e2, k = (c_l, e1_l, e2_l, k_l) if d.damper_outer_on == "lca" else (c_u, e1_u, e2_u, k_u)
             Dc = V.sub(D0, c)
             args["damper"] = (d.damper_outer_on, (V.dot(Dc, k), V.dot(Dc, e1), V.dot(Dc, e2)))
-    m = _Model(**args)
-    m = _Model(**args, upper=upper_run(m))
+    m = _Model(**args, upper=upper_run(m))  # (the upper loop's interval does not depend on the damper)
     r0 = reach_at(m, 0.0)
     if not r0["theta_hi"] - r0["theta_lo"] >= MIN_RUN_RAD:
         raise ValueError(f"invalid design: the linkage moves less than {MIN_RUN_RAD:.2g} rad of the lower arm about "

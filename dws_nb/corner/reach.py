@@ -220,47 +220,49 @@ def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
 
 
 @functools.lru_cache(maxsize=None)
-def _upper_grid() -> tuple[Array, tuple]:
+def _upper_grid() -> tuple[Array, tuple, Array, Array]:
     """The upper loop's samples (:data:`UPPER_CELLS` cells over +-:data:`MAX_LCA_ANGLE_RAD`,
-    the design angle 0 among them), and per side outwards from 0: its end, the samples'
-    columns and their ``xi`` on the arc 0 -> end (read-only arrays, the same for every design)."""
+    the design angle 0 among them), and per side outwards from 0 (rows: to +, then to -):
+    its end, the samples' columns and their ``xi`` on the arc 0 -> end (read-only arrays,
+    the same for every design)."""
     th = np.linspace(-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD, UPPER_CELLS + 1)
     i0 = UPPER_CELLS // 2
     th[i0] = 0.0
-    sides = []
-    for E, cols in ((MAX_LCA_ANGLE_RAD, np.arange(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, np.arange(i0, -1, -1))):
-        xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / E, 0.0, 1.0))  # the side's xi of each sample
-        sides.append((E, cols, xi))
-    for a in [th] + [a for _, c, x in sides for a in (c, x)]:
+    ends = (MAX_LCA_ANGLE_RAD, -MAX_LCA_ANGLE_RAD)
+    cols = np.array([np.arange(i0, UPPER_CELLS + 1), np.arange(i0, -1, -1)])
+    xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / np.array(ends)[:, None], 0.0, 1.0))  # each side's xi of its samples
+    for a in (th, cols, xi):
         a.setflags(write=False)
-    return th, tuple(sides)
+    return th, ends, cols, xi
 
 
 def upper_run(m: _Model) -> tuple[float, float, int, int]:
     """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
     each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
-    th, sides = _upper_grid()
-    mu = _upper_margin(V.ARRAY, m, th)
+    th, sides, cols, xis = _upper_grid()
+    F = _upper_margin(V.ARRAY, m, th)[cols]  # both sides, outwards
+    n = F.shape[1]
+    ok = F > 0.0
+    firsts = np.where(ok.all(axis=1), n, np.argmin(ok, axis=1))
+    rows, js = _dip_candidates(F, firsts)
     ends = []
-    for E, cols, xi in sides:
-        f = mu[cols]
-        bad = np.flatnonzero(~(f > 0.0))
-        first = int(bad[0]) if bad.size else f.size
-        o = V.SCALAR
+    o = V.SCALAR
+    for side, (E, first) in enumerate(zip(sides, firsts.tolist())):
+        f, xi = F[side], xis[side]
         g = lambda x, E=E: _condition(o, m, _UPPER, 0.0, E, 0.0, x)  # noqa: E731
-        for j in _dip_candidates(f[None, :], first)[1]:
-            found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1], MARGIN_RESOLUTION_MM)
+        for j in js[rows == side].tolist() if rows.size else ():
+            found, x = _dip(o, g, *(float(v) for v in (xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1])),
+                            MARGIN_RESOLUTION_MM)
             if found:
                 first, xb, gb = j, x, g(x)
                 break
         else:
-            if first < f.size:
-                xb, gb = xi[first], f[first]
-        if first == f.size:
+            if first < n:
+                xb, gb = float(xi[first]), float(f[first])
+        if first == n:
             ends.append((E, _HALF_TURN))
             continue
-        a0, fa0 = float(xi[first - 1]), float(f[first - 1])
-        xe = float(xb) if gb > 0.0 else _root(o, g, a0, float(xb), fa0, float(gb))[0]
+        xe = xb if gb > 0.0 else _root(o, g, float(xi[first - 1]), xb, float(f[first - 1]), gb)[0]
         ends.append((float(_theta(0.0, E, xe)), _UPPER))
     (e_hi, k_hi), (e_lo, k_lo) = ends
     return e_lo, e_hi, k_lo, k_hi
@@ -272,7 +274,10 @@ def _dip_candidates(f: Array, first) -> tuple[Array, ...]:
     most the steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped
     dip too); their indices (the columns last)."""
     fa, fm, fb = f[..., :-2], f[..., 1:-1], f[..., 2:]
-    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[-1]] < np.reshape(first, (-1, 1)))
+    cand = (fm <= fa) & (fm <= fb)
+    if not cand.any():  # (monotone samples, the common case: nothing more to look at)
+        return np.nonzero(cand[..., :0])
+    cand &= (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[-1]] < np.reshape(first, (-1, 1)))
     *rows, j = np.nonzero(cand)
     return (*rows, j + 1)
 
@@ -458,13 +463,12 @@ def _compute(m: _Model, racks: Array) -> dict:
     """The reach at each of ``racks`` (1-D), vectorised: arrays with a leading rack axis."""
     both = _sides(m, racks)
     nr = racks.size
-    hi = {k: v[:nr] for k, v in both.items()}
-    lo = {k: v[nr:] for k, v in both.items()}
-    rev = lambda a: a[:, :0:-1]  # noqa: E731  the low side outwards-in, without its design sample
-    return {"theta_lo": lo["theta"], "theta_hi": hi["theta"], "travel_lo": lo["travel"], "travel_hi": hi["travel"],
-            "kind_lo": lo["kind"], "kind_hi": hi["kind"], "empty": hi["empty"], "empty_kind": hi["empty_kind"],
-            "gap0": hi["gap0"],
-            **{k: np.concatenate([rev(lo[k]), hi[k]], axis=1) for k in ("knot_theta", "knot_travel", "knot_slope")}}
+    hi, lo = slice(None, nr), slice(nr, None)  # the rows of each side
+    out = {f"{k}_{side}": both[k][rows] for k in ("theta", "travel", "kind") for side, rows in (("lo", lo), ("hi", hi))}
+    out.update({k: both[k][hi] for k in ("empty", "empty_kind", "gap0")})
+    for k in ("knot_theta", "knot_travel", "knot_slope"):  # the low side outwards-in, without its design sample
+        out[k] = np.concatenate([both[k][nr:, :0:-1], both[k][hi]], axis=1)
+    return out
 
 
 def reach(m: _Model, racks: Array) -> dict:
