@@ -350,8 +350,14 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     ok = closed & (fv > 0.0)
     ok[:, 1:] &= (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0  # the travel rose from the sample before
     first = np.argmin(ok, axis=1)
-    first[ok[np.arange(nr), first]] = n + 1  # (every sample is fine)
     rows = np.arange(nr)
+    first[ok[rows, first]] = n + 1  # (every sample is fine)
+    # a loop that opens and closes again (or touches its toggle), or a fold, between two
+    # samples before the first failure
+    c, rc, jc = _dip_candidates(np.stack((mt, fv)), first)
+    if not c.size and first.min() > n:  # every sample of every row is fine: each ends at E by kind_E
+        return {"theta": _theta(A, E, np.ones(nr)), "kind": np.array(kind_E), "empty": np.zeros(nr, bool),
+                "first": first, "th": th, "tr": tr, "vz": vz, "mt": mt, "gu": gu}
     fc = np.minimum(first, n)
     kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE, np.where(
         gu[rows, fc] > CLOSE_TOL_MM, _UPPER, np.where(fv[rows, fc] > 0.0, _CELL, _EXTREMUM))))
@@ -360,9 +366,6 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     prev = np.maximum(fc - 1, 0)
     ga = np.where(kind == _TIE, mt[rows, prev], fv[rows, prev])
     gb = np.where(kind == _TIE, mt[rows, fc], fv[rows, fc])
-    # a loop that opens and closes again (or touches its toggle), or a fold, between two
-    # samples before the first failure
-    c, rc, jc = _dip_candidates(np.stack((mt, fv)), first)
     for ci, (ck, floor) in enumerate(((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)) if c.size else ()):
         r, j = rc[c == ci], jc[c == ci]
         if r.size:
