@@ -312,14 +312,14 @@ def _side_samples(m: _Model, racks: Array) -> tuple[Array, ...]:
     th, pose = up
     nr, ns = racks.size, th.shape[1]
     step = max(1, SAMPLE_BLOCK // (2 * ns))
-    mt, vz, tr = (np.empty((2, nr, ns)) for _ in range(3))
+    blocks = []
     with np.errstate(divide="ignore", invalid="ignore"):
         for lo in range(0, nr, step):
-            sl = slice(lo, min(lo + step, nr))
-            k = _pose(V.ARRAY, m, pose, racks[None, sl, None])
-            mt[:, sl], vz[:, sl], tr[:, sl] = k["margin_t"], k["vWz"], k["W"][2] - m.W0[2]
-    gu = np.broadcast_to(pose["gap_u"], (2, nr, ns)).reshape(2 * nr, ns)
-    return (np.repeat(th, nr, axis=0), mt.reshape(2 * nr, ns), vz.reshape(2 * nr, ns), gu, tr.reshape(2 * nr, ns))
+            k = _pose(V.ARRAY, m, pose, racks[None, lo:lo + step, None])
+            blocks.append((k["margin_t"], k["vWz"], k["W"][2]))  # (side, racks of the block, sample)
+    mt, vz, wz = (b[0] if len(blocks) == 1 else np.concatenate(b, axis=1) for b in zip(*blocks))
+    gu = np.repeat(pose["gap_u"], nr, axis=1)
+    return tuple(np.reshape(a, (2 * nr, ns)) for a in (np.repeat(th, nr, axis=0), mt, vz, gu, wz - m.W0[2]))
 
 
 def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0,
