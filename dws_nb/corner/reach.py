@@ -81,7 +81,7 @@ REACH_TOL_XI = 1e-15
 #: the search before the bracket does)...
 MARGIN_RESOLUTION_MM = 1e-12
 #: ... an extremum of the travel to this: the travel there is flat, the error in it ~1e-20 mm
-#: (and the rate may touch zero tangentially, where regula falsi is only linear).
+#: (and the rate may touch zero tangentially, where the root finder converges only linearly).
 FOLD_TOL_XI = 1e-10
 #: ... or until the travel there is within this (mm) of the extremum's.
 FOLD_TRAVEL_TOL_MM = 1e-12
