@@ -29,7 +29,7 @@ three, found by sampling then bracketing:
   successive parabolic steps and, if it reaches zero (a loop that opens and closes again,
   or only touches its toggle, or a fold of the travel, between two samples), brackets an
   earlier end;
-- the end is the root of its condition in the bracket, by Illinois regula falsi in
+- the end is the root of its condition in the bracket, by Chandrupatla's method in
   ``xi`` to :data:`REACH_TOL_XI`, on the side where the condition still holds; before a
   tie-rod toggle (where the pose goes like the square root of the distance to it) the
   stretch from the last sample is sampled again, regular in that square root, for a fold.
@@ -81,18 +81,24 @@ REACH_TOL_XI = 1e-15
 #: the search before the bracket does)...
 MARGIN_RESOLUTION_MM = 1e-12
 #: ... an extremum of the travel to this: the travel there is flat, the error in it ~1e-20 mm
-#: (and the rate may touch zero tangentially, where regula falsi is only linear).
+#: (and the rate may touch zero tangentially, where the root finder converges only linearly).
 FOLD_TOL_XI = 1e-10
 #: ... or until the travel there is within this (mm) of the extremum's.
 FOLD_TRAVEL_TOL_MM = 1e-12
-#: Illinois steps per end (superlinear: ~10 suffice from a sample cell).
+#: Root-finding steps per end (superlinear: ~5 suffice from a sample cell; bisection from a
+#: cell to REACH_TOL_XI takes ~45)...
 ROOT_STEPS = 80
+#: ... each at least this fraction of the tolerance from the bracket's newest point (the
+#: bracket closes in one step once that point has converged).
+ROOT_MIN_STEP = 0.99
 #: A local minimum of a sampled condition that could reach zero is refined by at most this
 #: many successive parabolic (or golden-section) steps.
 DIP_STEPS = 12
 #: Problems solved one by one in Python floats below this count (a numpy call costs as
-#: much as ~20 scalar poses).
+#: much as ~20 scalar poses)...
 SCALAR_BELOW = 12
+#: ... and poses evaluated one by one below this count.
+SCALAR_POSES = 16
 #: Reaches cached per design (racks); the cache is emptied when full.
 CACHE_RACKS = 4096
 #: Racks whose reaches are found in one vectorised block...
@@ -142,43 +148,49 @@ def _value(o, g, x):
     return (g(x),)
 
 
-def _illinois(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, wtol=0.0):
+def _root(o, g, a, b, ga, gb, tol=REACH_TOL_XI, gtol=MARGIN_RESOLUTION_MM, wtol=0.0):
     """A root of ``g`` between ``a`` and ``b`` where ``ga > 0 >= gb``: the point on the
     side where ``g > 0`` within ``tol`` of it (or where ``g <= gtol``, or ``g |b - a| <=
-    wtol``), and ``g`` there."""
-    last = 0  # which side moved last: +1 a, -1 b
-    width = width2 = abs(b - a)  # the bracket's width now and two steps before
-    for step in range(ROOT_STEPS):
-        denom = ga - gb
-        c = o.div(a * gb - b * ga, -denom, math.nan)
-        lo, hi = o.minimum(a, b), o.maximum(a, b)
-        # bisect where regula falsi has not halved the bracket in two steps (a far end
-        # whose value dwarfs the other's, as next to a toggle, makes it crawl)
-        slow = o.and_(step % 2 == 0, step > 0, abs(b - a) > 0.5 * width2)
-        inside = o.and_(c > lo, c < hi, o.not_(slow))
-        c = o.where(inside, c, o.where(o.and_(gb == 0.0, o.not_(slow)), b, 0.5 * (a + b)))  # gb == 0: b is a root
-        # at least half the tolerance from either end, so that the bracket closes once one
-        # end has converged (else regula falsi creeps up on it)
-        h = 0.5 * tol
-        c = o.maximum(o.minimum(c, hi - h), lo + h)
-        gc = g(c)
-        pos = gc > 0.0
-        a, ga, gb = o.where(pos, c, a), o.where(pos, gc, ga), o.where(o.and_(pos, last == 1), 0.5 * gb, gb)
-        neg = o.not_(pos)
-        b, gb, ga = o.where(neg, c, b), o.where(neg, gc, gb), o.where(o.and_(neg, last == -1), 0.5 * ga, ga)
-        last = o.where(pos, 1, -1)
-        if step % 2 == 0:
-            width2, width = width, abs(b - a)
-        done = o.or_(abs(b - a) <= tol, ga <= gtol, ga * abs(b - a) <= wtol)
+    wtol``), and ``g`` there.
+
+    Chandrupatla's method: a secant step from the bracket first, then inverse quadratic
+    interpolation through the last three points where they justify it (else bisection),
+    each step at least :data:`ROOT_MIN_STEP` of the tolerance inside the bracket, so that it
+    closes once one end has converged (and crosses ``g``'s round-off, where the interpolation
+    points at the newest point, in few steps).  Rows that are done keep their bracket while
+    the others go on."""
+    x1, f1, x2, f2, x3, f3 = b, gb, a, ga, a, ga  # x1 the newest point, x2 the bracket's other end
+    t = o.div(gb, gb - ga, 0.5)  # secant: the fraction of the way from x1 to x2
+    done = False
+    xp, fp = a, ga
+    for _ in range(ROOT_STEPS):
+        tlim = o.minimum(o.div(ROOT_MIN_STEP * tol, abs(x2 - x1), 0.5), 0.5)
+        t = o.minimum(o.maximum(t, tlim), 1.0 - tlim)
+        xt = x1 + t * (x2 - x1)
+        ft = g(xt)
+        same = (ft > 0.0) == (f1 > 0.0)  # xt replaces x1 as the bracket's end on its side
+        new = (xt, ft, o.where(same, x2, x1), o.where(same, f2, f1), o.where(same, x1, x2), o.where(same, f1, f2))
+        x1, f1, x2, f2, x3, f3 = o.select(done, (x1, f1, x2, f2, x3, f3), new)
+        pos = f1 > 0.0
+        xp, fp = o.where(pos, x1, x2), o.where(pos, f1, f2)
+        width = abs(x2 - x1)
+        done = o.or_(done, width <= tol, fp <= gtol, fp * width <= wtol)
         if (done.all() if o.is_array else done):
             break
-    return a, ga
+        # inverse quadratic interpolation where the three points are close enough to a line
+        xi = o.div(x1 - x2, x3 - x2, math.nan)
+        phi = o.div(f1 - f2, f3 - f2, math.nan)
+        iqi = o.and_(phi * phi < xi, (1.0 - phi) * (1.0 - phi) < 1.0 - xi)
+        q = o.div(f1, f2 - f1, 0.0) * o.div(f3, f2 - f3, 0.0) \
+            + o.div(x3 - x1, x2 - x1, 0.0) * o.div(f1, f3 - f1, 0.0) * o.div(f2, f3 - f2, 0.0)
+        t = o.where(iqi, q, 0.5)
+    return xp, fp
 
 
-def _illinois_fold(o, g, a, b, ga, gb):
-    """:func:`_illinois` for an extremum of the travel: ``g`` is d travel / d xi, so the
+def _root_fold(o, g, a, b, ga, gb):
+    """:func:`_root` for an extremum of the travel: ``g`` is d travel / d xi, so the
     travel at the root differs from that at ``a`` by about ``g |b - a|``."""
-    return _illinois(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0, FOLD_TRAVEL_TOL_MM)
+    return _root(o, g, a, b, ga, gb, FOLD_TOL_XI, 0.0, FOLD_TRAVEL_TOL_MM)
 
 
 def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
@@ -208,61 +220,66 @@ def _dip(o, g, a, x, b, fa, fx, fb, floor=0.0):
 
 
 @functools.lru_cache(maxsize=None)
-def _upper_grid() -> tuple[Array, tuple]:
+def _upper_grid() -> tuple[Array, tuple, Array, Array]:
     """The upper loop's samples (:data:`UPPER_CELLS` cells over +-:data:`MAX_LCA_ANGLE_RAD`,
-    the design angle 0 among them), and per side outwards from 0: its end, the samples'
-    columns and their ``xi`` on the arc 0 -> end (read-only arrays, the same for every design)."""
+    the design angle 0 among them), and per side outwards from 0 (rows: to +, then to -):
+    its end, the samples' columns and their ``xi`` on the arc 0 -> end (read-only arrays,
+    the same for every design)."""
     th = np.linspace(-MAX_LCA_ANGLE_RAD, MAX_LCA_ANGLE_RAD, UPPER_CELLS + 1)
     i0 = UPPER_CELLS // 2
     th[i0] = 0.0
-    sides = []
-    for E, cols in ((MAX_LCA_ANGLE_RAD, np.arange(i0, UPPER_CELLS + 1)), (-MAX_LCA_ANGLE_RAD, np.arange(i0, -1, -1))):
-        xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / E, 0.0, 1.0))  # the side's xi of each sample
-        sides.append((E, cols, xi))
-    for a in [th] + [a for _, c, x in sides for a in (c, x)]:
+    ends = (MAX_LCA_ANGLE_RAD, -MAX_LCA_ANGLE_RAD)
+    cols = np.array([np.arange(i0, UPPER_CELLS + 1), np.arange(i0, -1, -1)])
+    xi = 1.0 - np.sqrt(np.clip(1.0 - th[cols] / np.array(ends)[:, None], 0.0, 1.0))  # each side's xi of its samples
+    for a in (th, cols, xi):
         a.setflags(write=False)
-    return th, tuple(sides)
+    return th, ends, cols, xi
 
 
 def upper_run(m: _Model) -> tuple[float, float, int, int]:
     """The upper loop's interval about the design angle: ``(E_lo, E_hi, kind_lo, kind_hi)``,
     each end the upper loop's toggle (``_UPPER``) or the half turn (``_HALF_TURN``)."""
-    th, sides = _upper_grid()
-    mu = _upper_margin(V.ARRAY, m, th)
+    th, sides, cols, xis = _upper_grid()
+    F = _upper_margin(V.ARRAY, m, th)[cols]  # both sides, outwards
+    n = F.shape[1]
+    ok = F > 0.0
+    firsts = np.where(ok.all(axis=1), n, np.argmin(ok, axis=1))
+    rows, js = _dip_candidates(F, firsts)
     ends = []
-    for E, cols, xi in sides:
-        f = mu[cols]
-        bad = np.flatnonzero(~(f > 0.0))
-        first = int(bad[0]) if bad.size else f.size
-        o = V.SCALAR
+    o = V.SCALAR
+    for side, (E, first) in enumerate(zip(sides, firsts.tolist())):
+        f, xi = F[side], xis[side]
         g = lambda x, E=E: _condition(o, m, _UPPER, 0.0, E, 0.0, x)  # noqa: E731
-        for j in _dip_candidates(f[None, :], first)[1]:
-            found, x = _dip(o, g, xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1], MARGIN_RESOLUTION_MM)
+        for j in js[rows == side].tolist() if rows.size else ():
+            found, x = _dip(o, g, *(float(v) for v in (xi[j - 1], xi[j], xi[j + 1], f[j - 1], f[j], f[j + 1])),
+                            MARGIN_RESOLUTION_MM)
             if found:
                 first, xb, gb = j, x, g(x)
                 break
         else:
-            if first < f.size:
-                xb, gb = xi[first], f[first]
-        if first == f.size:
+            if first < n:
+                xb, gb = float(xi[first]), float(f[first])
+        if first == n:
             ends.append((E, _HALF_TURN))
             continue
-        a0, fa0 = float(xi[first - 1]), float(f[first - 1])
-        xe = float(xb) if gb > 0.0 else _illinois(o, g, a0, float(xb), fa0, float(gb))[0]
+        xe = xb if gb > 0.0 else _root(o, g, float(xi[first - 1]), xb, float(f[first - 1]), gb)[0]
         ends.append((float(_theta(0.0, E, xe)), _UPPER))
     (e_hi, k_hi), (e_lo, k_lo) = ends
     return e_lo, e_hi, k_lo, k_hi
 
 
-def _dip_candidates(f: Array, first) -> tuple[Array, Array]:
-    """The samples (rows x columns) that are a local minimum before the first failing one
-    (``first`` per row) and could dip to zero in a neighbouring cell: with at most the
-    steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped dip too);
-    their rows and columns."""
-    fa, fm, fb = f[:, :-2], f[:, 1:-1], f[:, 2:]
-    cand = (fm <= fa) & (fm <= fb) & (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[1]] < np.reshape(first, (-1, 1)))
-    r, j = np.nonzero(cand)
-    return r, j + 1
+def _dip_candidates(f: Array, first) -> tuple[Array, ...]:
+    """The samples (``(..., rows, columns)``) that are a local minimum before the first
+    failing one (``first`` per row) and could dip to zero in a neighbouring cell: with at
+    most the steeper neighbouring slope, ``2 f_j < max(f_j-1, f_j+1)`` (a sharp, V-shaped
+    dip too); their indices (the columns last)."""
+    fa, fm, fb = f[..., :-2], f[..., 1:-1], f[..., 2:]
+    cand = (fm <= fa) & (fm <= fb)
+    if not cand.any():  # (monotone samples, the common case: nothing more to look at)
+        return np.nonzero(cand[..., :0])
+    cand &= (2.0 * fm < np.maximum(fa, fb)) & (_COLUMNS[2:f.shape[-1]] < np.reshape(first, (-1, 1)))
+    *rows, j = np.nonzero(cand)
+    return (*rows, j + 1)
 
 
 #: Column numbers (read-only).
@@ -295,14 +312,14 @@ def _side_samples(m: _Model, racks: Array) -> tuple[Array, ...]:
     th, pose = up
     nr, ns = racks.size, th.shape[1]
     step = max(1, SAMPLE_BLOCK // (2 * ns))
-    mt, vz, tr = (np.empty((2, nr, ns)) for _ in range(3))
+    blocks = []
     with np.errstate(divide="ignore", invalid="ignore"):
         for lo in range(0, nr, step):
-            sl = slice(lo, min(lo + step, nr))
-            k = _pose(V.ARRAY, m, pose, racks[None, sl, None])
-            mt[:, sl], vz[:, sl], tr[:, sl] = k["margin_t"], k["vWz"], k["W"][2] - m.W0[2]
-    gu = np.broadcast_to(pose["gap_u"], (2, nr, ns)).reshape(2 * nr, ns)
-    return (np.repeat(th, nr, axis=0), mt.reshape(2 * nr, ns), vz.reshape(2 * nr, ns), gu, tr.reshape(2 * nr, ns))
+            k = _pose(V.ARRAY, m, pose, racks[None, lo:lo + step, None])
+            blocks.append((k["margin_t"], k["vWz"], k["W"][2]))  # (side, racks of the block, sample)
+    mt, vz, wz = (b[0] if len(blocks) == 1 else np.concatenate(b, axis=1) for b in zip(*blocks))
+    gu = np.repeat(pose["gap_u"], nr, axis=1)
+    return tuple(np.reshape(a, (2 * nr, ns)) for a in (np.repeat(th, nr, axis=0), mt, vz, gu, wz - m.W0[2]))
 
 
 def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, depth: int = 0,
@@ -323,10 +340,7 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
         th, mt, vz, gu, tr = _side_samples(m, racks[:nr // 2])
     else:
         th = _theta(A[:, None], E[:, None], xi[None, :])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = _kinematics(V.ARRAY, m, th.reshape(-1), np.repeat(racks, xi.size))
-        mt, vz, gu = (np.reshape(k[key], th.shape) for key in ("margin_t", "vWz", "gap_u"))
-        tr = np.reshape(k["W"][2], th.shape) - m.W0[2]
+        mt, vz, gu, tr = (np.reshape(v, th.shape) for v in _poses(m, th.reshape(-1), np.repeat(racks, xi.size)))
     fv = vz * (2.0 * np.abs(E - A)[:, None] * (1.0 - xi[None, :]))
     fv[:, n] = fv[:, n + 1]  # at E itself (a toggle) the rate is undefined: just inside it
     mt, vz, gu, tr, fv, th = mt[:, :-1], vz[:, :-1], gu[:, :-1], tr[:, :-1], fv[:, :-1], th[:, :-1]
@@ -336,8 +350,14 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     ok = closed & (fv > 0.0)
     ok[:, 1:] &= (tr[:, 1:] - tr[:, :-1]) * np.sign(E - A)[:, None] > 0.0  # the travel rose from the sample before
     first = np.argmin(ok, axis=1)
-    first[ok[np.arange(nr), first]] = n + 1  # (every sample is fine)
     rows = np.arange(nr)
+    first[ok[rows, first]] = n + 1  # (every sample is fine)
+    # a loop that opens and closes again (or touches its toggle), or a fold, between two
+    # samples before the first failure
+    c, rc, jc = _dip_candidates(np.stack((mt, fv)), first)
+    if not c.size and first.min() > n:  # every sample of every row is fine: each ends at E by kind_E
+        return {"theta": _theta(A, E, np.ones(nr)), "kind": np.array(kind_E), "empty": np.zeros(nr, bool),
+                "first": first, "th": th, "tr": tr, "vz": vz, "mt": mt, "gu": gu}
     fc = np.minimum(first, n)
     kind = np.where(first > n, kind_E, np.where(~(mt[rows, fc] > 0.0), _TIE, np.where(
         gu[rows, fc] > CLOSE_TOL_MM, _UPPER, np.where(fv[rows, fc] > 0.0, _CELL, _EXTREMUM))))
@@ -346,10 +366,8 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     prev = np.maximum(fc - 1, 0)
     ga = np.where(kind == _TIE, mt[rows, prev], fv[rows, prev])
     gb = np.where(kind == _TIE, mt[rows, fc], fv[rows, fc])
-    # a loop that opens and closes again (or touches its toggle), or a fold, between two
-    # samples before the first failure
-    for ck, floor in ((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)):
-        r, j = _dip_candidates(val[ck], first)
+    for ci, (ck, floor) in enumerate(((_TIE, MARGIN_RESOLUTION_MM), (_EXTREMUM, 0.0)) if c.size else ()):
+        r, j = rc[c == ci], jc[c == ci]
         if r.size:
             f = val[ck]
             found, x = _batch(m, ck, A[r], E[r], racks[r], _dip, xi[j - 1], xi[j], xi[j + 1],
@@ -364,18 +382,18 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     empty = first == 0
     fc = np.minimum(first, n)
     live = (first <= n) & ~empty
-    for ck in (_TIE, _EXTREMUM, _UPPER) if live.any() else ():
-        sel = np.flatnonzero(live & (kind == ck))
-        if not sel.size:
-            continue
-        args = (m, ck, A[sel], E[sel], racks[sel])
+    ends = np.flatnonzero(live)
+    for ck in sorted(set(kind[ends].tolist())):  # (_TIE, _UPPER, _EXTREMUM)
+        sel = ends[kind[ends] == ck]
         if ck == _UPPER:  # (the arc lies inside the upper loop's interval: only at round-off)
+            args = (m, ck, A[sel], E[sel], racks[sel])
             ga[sel], gb[sel] = _batch(*args, _value, a[sel])[0], _batch(*args, _value, b[sel])[0]
         touch = gb[sel] > 0.0
-        xe[sel[touch]] = b[sel[touch]]
-        sel = sel[~touch]
-        args = (m, ck, A[sel], E[sel], racks[sel])
-        xe[sel] = _batch(*args, _illinois_fold if ck == _EXTREMUM else _illinois, a[sel], b[sel], ga[sel], gb[sel])[0]
+        if touch.any():
+            xe[sel[touch]] = b[sel[touch]]
+            sel = sel[~touch]
+        xe[sel] = _batch(m, ck, A[sel], E[sel], racks[sel], _root_fold if ck == _EXTREMUM else _root, a[sel], b[sel],
+                         ga[sel], gb[sel])[0]
     xe[empty] = 0.0
     th_end = _theta(A, E, xe)
     cell = np.flatnonzero(kind == _CELL)
@@ -398,14 +416,18 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
             "mt": mt, "gu": gu}
 
 
-def _travel_rate(m: _Model, theta: Array, racks: Array) -> tuple[Array, Array]:
-    """The travel (mm) and d travel / d theta (mm/rad) at these angles and racks."""
-    if theta.size < SCALAR_BELOW:
-        ks = [_kinematics(V.SCALAR, m, float(t), float(r)) for t, r in zip(theta, racks)]
-        return np.array([k["W"][2] - m.W0[2] for k in ks]), np.array([k["vWz"] for k in ks])
+def _poses(m: _Model, theta: Array, racks: Array) -> tuple[Array, Array, Array, Array]:
+    """The tie-rod loop's margin (mm), the travel rate d travel / d theta (mm/rad), the upper
+    loop's gap (mm) and the travel (mm) at these angles and racks (1-D): one by one in Python
+    floats when they are few (below :data:`SCALAR_POSES`), else vectorised."""
+    if theta.size < SCALAR_POSES:
+        ks = [_kinematics(V.SCALAR, m, t, r) for t, r in zip(theta.tolist(), racks.tolist())]
+        z0 = m.W0[2]
+        return (np.array([k["margin_t"] for k in ks]), np.array([k["vWz"] for k in ks]),
+                np.array([k["gap_u"] for k in ks]), np.array([k["W"][2] - z0 for k in ks]))
     with np.errstate(divide="ignore", invalid="ignore"):
         k = _kinematics(V.ARRAY, m, theta, racks)
-    return k["W"][2] - m.W0[2], k["vWz"]
+    return k["margin_t"], k["vWz"], k["gap_u"], k["W"][2] - m.W0[2]
 
 
 def _sides(m: _Model, racks: Array) -> dict:
@@ -419,7 +441,7 @@ def _sides(m: _Model, racks: Array) -> dict:
     E = np.repeat([e_hi, e_lo], nr)
     arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n, sides=True)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
-    tr_end, vz_end = _travel_rate(m, th_end, racks2)
+    vz_end, tr_end = _poses(m, th_end, racks2)[1::2]
     slope_end = np.where(kind == _HALF_TURN, 1.0 / vz_end, np.where(kind == _EXTREMUM, np.nan, 0.0))
     # the samples up to the end, the end repeated beyond it
     last = np.where(first > n, n, first)
@@ -444,13 +466,12 @@ def _compute(m: _Model, racks: Array) -> dict:
     """The reach at each of ``racks`` (1-D), vectorised: arrays with a leading rack axis."""
     both = _sides(m, racks)
     nr = racks.size
-    hi = {k: v[:nr] for k, v in both.items()}
-    lo = {k: v[nr:] for k, v in both.items()}
-    rev = lambda a: a[:, :0:-1]  # noqa: E731  the low side outwards-in, without its design sample
-    return {"theta_lo": lo["theta"], "theta_hi": hi["theta"], "travel_lo": lo["travel"], "travel_hi": hi["travel"],
-            "kind_lo": lo["kind"], "kind_hi": hi["kind"], "empty": hi["empty"], "empty_kind": hi["empty_kind"],
-            "gap0": hi["gap0"],
-            **{k: np.concatenate([rev(lo[k]), hi[k]], axis=1) for k in ("knot_theta", "knot_travel", "knot_slope")}}
+    hi, lo = slice(None, nr), slice(nr, None)  # the rows of each side
+    out = {f"{k}_{side}": both[k][rows] for k in ("theta", "travel", "kind") for side, rows in (("lo", lo), ("hi", hi))}
+    out.update({k: both[k][hi] for k in ("empty", "empty_kind", "gap0")})
+    for k in ("knot_theta", "knot_travel", "knot_slope"):  # the low side outwards-in, without its design sample
+        out[k] = np.concatenate([both[k][nr:, :0:-1], both[k][hi]], axis=1)
+    return out
 
 
 def reach(m: _Model, racks: Array) -> dict:
