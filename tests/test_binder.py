@@ -13,6 +13,7 @@ import json
 import os
 import subprocess
 import sys
+import tomllib
 import urllib.request
 from pathlib import Path
 
@@ -48,6 +49,21 @@ def test_requirements_are_pinned_and_runtime_matches_numpy():
         assert name in pins, name
     assert (BINDER / "runtime.txt").read_text().strip() == "python-3.11"  # numpy 2.4 / scipy 1.17 need >= 3.11
     assert os.access(BINDER / "postBuild", os.X_OK), "repo2docker executes postBuild directly"
+
+
+def test_the_app_extra_pins_what_binder_pins():
+    # Binder needs a full pin set of its own; the `app` extra pins every package that ships
+    # front-end files (the page's preload list is recorded against those exact files), so
+    # the two must name the same versions where both pin a package.
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]["app"]
+    pinned = {}
+    for req in extra:
+        name, sep, version = req.partition("==")
+        if sep:
+            pinned[name.strip().lower().replace("_", "-")] = version.strip()
+    assert len(pinned) >= 7, pinned  # the front-end packages and Voila, JupyterLab
+    pins = _pins()
+    assert {n: pins.get(n) for n in pinned} == pinned
 
 
 @pytest.fixture(scope="module")
