@@ -116,3 +116,10 @@ def _read_regular_file(p: Path, max_bytes: int, what: str = "design") -> bytes:
     if len(data) > max_bytes:  # it grew while being read
         raise ValueError(f"{p}: more than {max_bytes} bytes; a {what} file may have at most {max_bytes}")
     return data
+
+
+def unknown_keys(section: str, given, allowed, errors: list[str], what: str = "unknown key") -> None:
+    """Record every key of ``given`` not in ``allowed`` as ``section.key: what (allowed: ...)``."""
+    for key in given:
+        if key not in allowed:
+            errors.append(f"{section}.{key}: {what} (allowed: {', '.join(allowed)})")

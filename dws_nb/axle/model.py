@@ -37,7 +37,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..corner import design as D
-from ..jsonfile import parse_json_text, read_text_file
+from ..geometry import short_repr
+from ..jsonfile import parse_json_text, read_text_file, unknown_keys
 from ..corner.design import Design, Vehicle
 from ..corner.metrics import design_metrics
 from ..corner.solve import solve
@@ -136,9 +137,7 @@ def _with_vehicle(design: Design, vehicle: Vehicle, given: tuple[str, ...]) -> D
     """``design`` with the axle's vehicle keys ``given`` in place of its own."""
     if not given:
         return design
-    values = {k: getattr(design.vehicle, k) for k in D._VEHICLE_KEYS}
-    values.update({k: getattr(vehicle, k) for k in given})
-    return dataclasses.replace(design, vehicle=Vehicle(**values))
+    return dataclasses.replace(design, vehicle=dataclasses.replace(design.vehicle, **{k: getattr(vehicle, k) for k in given}))
 
 
 def axle(left: Design, right: Design | None = None, *, name: str | None = None, wheelbase: float | None = None,
@@ -199,7 +198,7 @@ def _corner(value: Any, key: str, base: Path | None, errors: list[str]) -> Desig
         errors.append(f"{key}: {exc}" if not str(exc).startswith(f"{key}:") else str(exc))
         return None
     errors.append(f"{key}: must be a design object, a corner preset's name ({', '.join(D.PRESETS)}) or a design "
-                  f"file's path ending in .json, got {D._short(value)}")
+                  f"file's path ending in .json, got {short_repr(value)}")
     return None
 
 
@@ -212,7 +211,7 @@ def axle_from_dict(data: Any, source: str = "axle", base: str | os.PathLike | No
     if not isinstance(data, Mapping):
         raise ValueError(f"{source}: an axle must be a JSON object, got {type(data).__name__}")
     errors: list[str] = []
-    D._unknown_keys("axle", data, _TOP_KEYS, errors)
+    unknown_keys("axle", data, _TOP_KEYS, errors)
     errors = [e.removeprefix("axle.") for e in errors]
     if "units" in data and data["units"] != D.UNITS:
         errors.append(f"units: must be {D.UNITS!r}, got {data['units']!r}")
@@ -222,12 +221,12 @@ def axle_from_dict(data: Any, source: str = "axle", base: str | os.PathLike | No
         if key not in data:
             errors.append(f"{key}: missing")
     if "name" in data and not isinstance(data["name"], str):
-        errors.append(f"name: must be a string, got {D._short(data['name'])}")
+        errors.append(f"name: must be a string, got {short_repr(data['name'])}")
     vehicle = data.get("vehicle", {})
     if not isinstance(vehicle, Mapping):
-        errors.append(f"vehicle: must be an object, got {D._short(vehicle)}")
+        errors.append(f"vehicle: must be an object, got {short_repr(vehicle)}")
         vehicle = {}
-    D._unknown_keys("vehicle", vehicle, AXLE_VEHICLE_KEYS, errors)
+    unknown_keys("vehicle", vehicle, AXLE_VEHICLE_KEYS, errors)
     try:
         Vehicle(**{k: vehicle[k] for k in AXLE_VEHICLE_KEYS if k in vehicle})
     except ValueError as exc:

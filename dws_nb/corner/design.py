@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from ..geometry import MAGNITUDE_REASON, MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from ..geometry import short_repr as _short
-from ..jsonfile import pairs_no_duplicates, parse_json_text, read_text_file
+from ..jsonfile import pairs_no_duplicates, parse_json_text, read_text_file, unknown_keys
 from .model import model
 
 Array = NDArray[np.float64]
@@ -428,13 +428,6 @@ def _geometry_errors(d: Design) -> list[str]:
 # --------------------------------------------------------------------------------------
 
 
-def _unknown_keys(section: str, given, allowed, errors: list[str], what: str = "unknown key") -> None:
-    """Record every key of ``given`` not in ``allowed`` as ``section.key: what (allowed: ...)``."""
-    for key in given:
-        if key not in allowed:
-            errors.append(f"{section}.{key}: {what} (allowed: {', '.join(allowed)})")
-
-
 def design_from_dict(data: Any, source: str = "design") -> Design:
     """Validate a parsed JSON object (the format of CONVENTIONS.md) into a :class:`Design`.
 
@@ -463,7 +456,7 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     if not isinstance(points, Mapping):
         errors.append(f"hardpoints: must be an object of name -> [x, y, z], got {_short(points)}")
         points = {}
-    _unknown_keys("hardpoints", points, POINT_NAMES + DAMPER_POINT_NAMES, errors, "unknown point")
+    unknown_keys("hardpoints", points, POINT_NAMES + DAMPER_POINT_NAMES, errors, "unknown point")
     if "hardpoints" in data:
         for key in POINT_NAMES:
             if key not in points:
@@ -472,14 +465,14 @@ def design_from_dict(data: Any, source: str = "design") -> Design:
     if not isinstance(tire, Mapping):
         errors.append(f"tire: must be an object like {{\"loaded_radius\": 279.4}}, got {_short(tire)}")
         tire = {}
-    _unknown_keys("tire", tire, _TIRE_KEYS, errors)
+    unknown_keys("tire", tire, _TIRE_KEYS, errors)
     if "tire" in data and "loaded_radius" not in tire:
         errors.append("tire.loaded_radius: missing")
     vehicle = data.get("vehicle", {})
     if not isinstance(vehicle, Mapping):
         errors.append(f"vehicle: must be an object, got {_short(vehicle)}")
         vehicle = {}
-    _unknown_keys("vehicle", vehicle, _VEHICLE_KEYS, errors)
+    unknown_keys("vehicle", vehicle, _VEHICLE_KEYS, errors)
     if "name" in data and not isinstance(data["name"], str):
         errors.append(f"name: must be a string, got {_short(data['name'])}")
     if errors:
