@@ -161,7 +161,7 @@ class _Array:
         time of the two, within 2.3e-16 of them (measured for |x| up to 1e6; ``tests/test_ops.py``).
         A Python float (a parameter shared by every element) is taken as :data:`SCALAR` does."""
         if not isinstance(x, np.ndarray):
-            return math.cos(x), math.sin(x)
+            return _Scalar.cos_sin(x)
         t = np.tan(x * 0.5)
         tt = t * t
         d = 1.0 + tt
@@ -264,11 +264,11 @@ class _Array:
         ``valid`` is added to ``count``; ``valid`` and ``new`` hold the elements of the subset
         ``sub`` (all elements for None).  The first call makes full-size arrays of a state of
         scalars (the initial state); later calls update those arrays in place and return them."""
-        if sub is None and not isinstance(valid, np.ndarray) and not isinstance(state[0], np.ndarray):
+        if sub is None and not any(isinstance(v, np.ndarray) for v in (valid, state[0], *new)):
             # every value is one for all elements (all parameters broadcast): as for one element
-            return (new if valid and new[0] < state[0] else state), count + valid
+            return _Scalar.update(state, count, valid, new, sub)
         if not isinstance(state[0], np.ndarray):
-            size = valid.size if sub is None else sub[1]
+            size = sub[1] if sub is not None else next(v.size for v in (valid, *new) if isinstance(v, np.ndarray))
             state = [np.full(size, y, dtype=np.result_type(x, y)) for x, y in zip(new, state)]
             count = np.full(size, count, dtype=np.int64)
         if sub is None:

@@ -140,6 +140,27 @@ def test_any_parameter_can_be_an_array_and_shapes_broadcast():
     assert len(r.message) == 6
 
 
+def test_parameters_broadcast_with_a_previous_per_element_choose_per_element():
+    # every parameter one value (stride-0 views), the preference not: each element's choice
+    # follows its own row, as a scalar solve with that row does
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        ov = _random_params(rng, 0.04)
+        r = dws_nb.solve_paper(**ov)
+        if r.n_solutions > 1:
+            break
+    else:
+        pytest.fail("no parameter set with two in-domain solutions")
+    rows = np.array([_as_vector(a.unknowns) for a in r.solutions] + [[np.nan] * 6])
+    views = {k: np.broadcast_to(v, (len(rows),)) for k, v in ov.items()}
+    got = dws_nb.solve_paper(**views, previous=rows)
+    for j, row in enumerate(rows):
+        one = dws_nb.solve_paper(**ov, previous=dict(zip(paper.UNKNOWNS, row)))
+        assert got.status[j] == one.status
+        assert np.array(_as_vector({k: v[j] for k, v in got.unknowns.items()})) == pytest.approx(
+            _as_vector(one.unknowns), abs=1e-12)
+
+
 def test_continuity_follows_the_previous_solution():
     rng = np.random.default_rng(5)
     for _ in range(300):
