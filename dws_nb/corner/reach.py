@@ -355,7 +355,9 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     # a loop that opens and closes again (or touches its toggle), or a fold, between two
     # samples before the first failure
     c, rc, jc = _dip_candidates(np.stack((mt, fv)), first)
-    if not c.size and first.min() > n:  # every sample of every row is fine: each ends at E by kind_E
+    # every sample of every row is fine: each ends at E by kind_E (but a cell sampled again goes
+    # on below, as the cell branch takes it, so that its end does not depend on the other rows)
+    if not c.size and first.min() > n and not np.any(kind_E == _CELL):
         return {"theta": _theta(A, E, np.ones(nr)), "kind": np.array(kind_E), "empty": np.zeros(nr, bool),
                 "first": first, "th": th, "tr": tr, "vz": vz, "mt": mt, "gu": gu}
     fc = np.minimum(first, n)
@@ -441,7 +443,7 @@ def _sides(m: _Model, racks: Array) -> dict:
     E = np.repeat([e_hi, e_lo], nr)
     arc = _arc(m, np.zeros(2 * nr), E, np.repeat([k_hi, k_lo], nr), racks2, n, sides=True)
     th_end, kind, empty, first = arc["theta"], arc["kind"], arc["empty"], arc["first"]
-    vz_end, tr_end = _poses(m, th_end, racks2)[1::2]
+    _, vz_end, _, tr_end = _poses(m, th_end, racks2)
     slope_end = np.where(kind == _HALF_TURN, 1.0 / vz_end, np.where(kind == _EXTREMUM, np.nan, 0.0))
     # the samples up to the end, the end repeated beyond it
     last = np.where(first > n, n, first)
