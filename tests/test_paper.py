@@ -44,6 +44,30 @@ def test_fast_forward_kinematics_matches_the_matrix_chain():
         assert np.allclose(g[name], r.points[name], atol=1e-13, equal_nan=True)
 
 
+def test_the_kernels_lists_of_fixed_points_and_moving_parameters_are_what_it_reads():
+    # _FIXED names the points of _fixed_points; _MOVING_PARAMS the parameters _moving_points
+    # reads (the array solve gathers only those where few elements have a solution)
+    from dws_nb import _ops as ops
+    from dws_nb.paper import kernel as k
+
+    class Reads(dict):
+        def __init__(self, *a):
+            super().__init__(*a)
+            self.read = set()
+
+        def __getitem__(self, key):
+            self.read.add(key)
+            return super().__getitem__(key)
+
+    p = Reads(paper.resolve_params())
+    trig = (1.0, 0.0) * 3
+    assert tuple(k._fixed_points(ops.SCALAR, p, trig)) == k._FIXED
+    p.read.clear()
+    moving = k._moving_points(ops.SCALAR, p, dict.fromkeys(paper.UNKNOWNS, 0.0), trig)
+    assert p.read == set(k._MOVING_PARAMS) and len(k._MOVING_PARAMS) == len(p.read)
+    assert set(moving) | set(k._FIXED) == set(paper.POINTS) and not set(moving) & set(k._FIXED)
+
+
 def test_outside_assemblies_close_but_break_the_domain():
     r = dws_nb.solve_paper()
     out = r.outside()

@@ -137,7 +137,7 @@ def test_the_floor_is_the_rolled_ground_under_both_tyres(app, roll):
     k = 2 * axle_mode.GROUND_LINES
     segs = app.scene.to_mm(app.scene.links.positions[-(2 + k):-2]).reshape(-1, 3)  # before the two roll-centre lines
     colours = np.asarray(app.scene.links.colors[-(2 + k):-2]).reshape(-1, 3)
-    assert colours == pytest.approx(np.tile(axle_mode.GROUND_RGB, (2 * k, 1)), abs=1e-6)
+    assert colours == pytest.approx(np.tile(axle_mode.FLOOR_RGB, (2 * k, 1)), abs=1e-6)
     assert (segs - cl) @ n == pytest.approx(np.zeros(2 * k), abs=0.05)  # float32 scene, mm
     assert np.ptp(segs[:, 0]) > 1000.0 and np.ptp((segs - cl) @ (cr - cl)) > 0  # a field, not a line
     joints = app.scene.to_mm(app.scene._joint_pos.array[:-1])

@@ -9,7 +9,7 @@ the same computation as straight-line Python on floats: the same formulas in the
 order (so the same bits), with what only arrays need left out (masks, selects, the
 packing) and the branches taken as plain ``if``.
 
-How the two are tied: ``tests/test_paper.py`` checks that :func:`solve` returns, bit for
+How the two are tied: ``tests/test_paper_scalar.py`` checks that :func:`solve` returns, bit for
 bit, what ``kernel._solve(ops.SCALAR, ...)`` returns (status, count, choice, unknowns,
 gimbal flag, points, residual, the listed solutions) on 100,000 random parameter sets
 and on the singular cases (toggle, gimbal lock, no steering arm, no upright), and

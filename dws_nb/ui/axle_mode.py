@@ -31,7 +31,7 @@ from ..axle.sweep import axle_sweep
 from .controls import Looks, PlayControl, slider, slider_row, status_html, status_widget
 from .layout import mode_layout, tagged
 from .numfmt import fmt
-from .scene import FLOOR, GREY, HARDPOINTS, ORANGE
+from .scene import FLOOR_RGB, GREY, HARDPOINTS, ORANGE
 from .scene_geometry import look_at_quaternion, tyre_colors, tyre_segments
 
 #: Slider ranges and steps (mm, deg).
@@ -43,8 +43,6 @@ STEPS = {"heave_mm": 0.5, "roll_deg": 0.05, "rack_mm": 0.5}
 CURVE_POINTS = 41
 #: Scene units per mm.
 SCALE = 1.0 / 400.0
-#: The ground grid's colour (the other tabs' floor colour, as RGB 0..1).
-GROUND_RGB = tuple(int(FLOOR[k:k + 2], 16) / 255.0 for k in (1, 3, 5))
 #: The ground grid: lines along x and across the track, half-length beyond the wheels (mm).
 GROUND_LINES = 9
 GROUND_MARGIN_MM = 300.0
@@ -113,7 +111,7 @@ def _segments(pose, i: int) -> tuple[np.ndarray, np.ndarray]:
                                   corner.contact_patch[i]))
         cols.append(tyre_colors())
     segs.append(np.asarray(_ground(pose, i), dtype=float))
-    cols.append(np.full((2 * GROUND_LINES, 2, 3), GROUND_RGB, dtype=np.float32))
+    cols.append(np.full((2 * GROUND_LINES, 2, 3), FLOOR_RGB, dtype=np.float32))
     return np.concatenate(segs), np.concatenate(cols)
 
 

@@ -32,6 +32,8 @@ ORANGE = (1.0, 0.55, 0.0)
 GREY = (0.35, 0.35, 0.35)
 #: The floor's colour: a blue grey no link, joint or tyre uses (a browser test finds it by pixels).
 FLOOR = "#8fa8d8"
+#: ... as RGB 0..1 (the floor and the axle tab's ground grid are drawn in vertex colours).
+FLOOR_RGB = tuple(int(FLOOR[k:k + 2], 16) / 255.0 for k in (1, 3, 5))
 AXIS_COLOUR = (0.95, 0.6, 0.0)
 IC_COLOUR = (0.0, 0.45, 0.95)
 RC_COLOUR = (0.85, 0.0, 0.6)
@@ -214,8 +216,7 @@ class SuspensionScene:
         # the floor in vertex colours: the axes' shader program (each distinct program costs a slow
         # compile in a software renderer at page load: 5 programs were 4)
         self._floor_pos = three.BufferAttribute(array=self._floor())
-        floor_rgb = np.tile(np.array([int(FLOOR[k:k + 2], 16) for k in (1, 3, 5)], np.float32) / 255.0,
-                            (len(self._floor_pos.array), 1))
+        floor_rgb = np.tile(np.array(FLOOR_RGB, np.float32), (len(self._floor_pos.array), 1))
         floor = three.LineSegments(three.BufferGeometry(attributes={
             "position": self._floor_pos, "color": three.BufferAttribute(array=floor_rgb)}),
             three.LineBasicMaterial(vertexColors="VertexColors"))
