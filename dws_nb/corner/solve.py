@@ -74,16 +74,22 @@ _EPS = np.finfo(float).eps
 
 
 def _out_of_reach(o, travel, R):
-    """Where the travel target lies outside the reach ``R`` (its row, or rows per element):
-    the failure kind, the travel and the angle where the reach ends on the target's side."""
+    """Where the travel target lies outside the reach ``R`` (its row, or rows per element),
+    and on which side: ``(out, above, empty)`` (``empty``: the reach is)."""
     above = travel > R["travel_hi"]
     empty = o.or_(R["empty"], o.not_(R["travel_lo"] == R["travel_lo"]))
     out = o.or_(empty, o.and_(above, travel - R["travel_hi"] > TRAVEL_TOL_MM),
                 o.and_(o.not_(above), R["travel_lo"] - travel > TRAVEL_TOL_MM))
+    return out, above, empty
+
+
+def _failure(o, R, above, empty):
+    """For targets outside the reach ``R`` (:func:`_out_of_reach`): the failure kind, the
+    travel and the angle where the reach ends on the target's side."""
     fail = o.where(empty, R["empty_kind"], o.where(above, R["kind_hi"], R["kind_lo"]))
     reach = o.where(empty, math.nan, o.where(above, R["travel_hi"], R["travel_lo"]))
     limit = o.where(empty, math.nan, o.where(above, R["theta_hi"], R["theta_lo"]))
-    return out, fail, reach, limit
+    return fail, reach, limit
 
 
 def _guess(o, travel, T0, T1, th0, th1, s0, s1):
@@ -97,6 +103,8 @@ def _guess(o, travel, T0, T1, th0, th1, s0, s1):
     t3 = t2 * t
     herm = (2 * t3 - 3 * t2 + 1) * th0 + (t3 - 2 * t2 + t) * h * s0 + (-2 * t3 + 3 * t2) * th1 + (t3 - t2) * h * s1
     herm = o.minimum(o.maximum(herm, th0), th1)
+    if o.is_array and not np.isnan(s0 + s1).any():  # (no cell next to a fold: the common case)
+        return herm
     # at a fold the travel is quadratic in the angle: invert that
     fold_hi = th1 - (th1 - th0) * o.sqrt(1.0 - t)
     fold_lo = th0 + (th1 - th0) * o.sqrt(t)
@@ -168,8 +176,9 @@ def _solve_scalar(m: _Model, travel: float, rack: float) -> CornerPose:
     same steps as :func:`_solve_array` (so that a batch equals a loop)."""
     o = V.SCALAR
     R = reach_at(m, rack)
-    out, fail, reach, limit = _out_of_reach(o, travel, R)
+    out, above, empty = _out_of_reach(o, travel, R)
     if out:
+        fail, reach, limit = _failure(o, R, above, empty)
         info = _info_out(int(fail), float(reach), float(limit), float(R["gap0"]) if R["empty"] else math.nan)
         return _finish_scalar(m, info, travel, rack)
     KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
@@ -209,17 +218,23 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
         Rr = reach(m, uniq)
         R = {key: Rr[key][inv] for key in ("travel_lo", "travel_hi", "theta_lo", "theta_hi", "kind_lo", "kind_hi",
                                            "empty", "empty_kind", "gap0")}
-    out, fail, reach_t, limit = _out_of_reach(o, travel, R)
-    info = {"theta": np.full(n, np.nan), "theta_met": np.full(n, np.nan), "converged": np.zeros(n, bool),
-            "fail": np.where(out, fail, _NONE).astype(np.int8), "reach": np.where(out, reach_t, np.nan),
-            "gap": np.where(out & R["empty"], R["gap0"], np.nan), "limit_theta": np.where(out, limit, np.nan)}
-    idx = np.flatnonzero(~out)
-    if not idx.size:
-        return info, None
-    t, r = travel[idx], rack[idx]
+    out, above, empty = _out_of_reach(o, travel, R)
+    info = {"theta": np.full(n, np.nan), "theta_met": np.full(n, np.nan), "converged": np.zeros(n, bool)}
+    if out.any():
+        fail, reach_t, limit = _failure(o, R, above, empty)
+        info.update(fail=np.where(out, fail, _NONE).astype(np.int8), reach=np.where(out, reach_t, np.nan),
+                    gap=np.where(out & R["empty"], R["gap0"], np.nan), limit_theta=np.where(out, limit, np.nan))
+        idx = np.flatnonzero(~out)
+        if not idx.size:
+            return info, None
+        t, r = travel[idx], rack[idx]
+    else:  # every target inside its reach (the common sweep): nothing failed, nothing to gather
+        info.update(fail=np.zeros(n, np.int8), reach=np.full(n, np.nan), gap=np.full(n, np.nan),
+                    limit_theta=np.full(n, np.nan))
+        idx, t, r = np.arange(n), travel, rack
     if one:
         KT, KTh, KS = R["knot_travel"], R["knot_theta"], R["knot_slope"]
-        c = np.clip(np.searchsorted(KT, t, side="right") - 1, 0, KT.size - 2)
+        c = np.minimum(np.maximum(np.searchsorted(KT, t, side="right") - 1, 0), KT.size - 2)
         at = lambda K, j: K[j]  # noqa: E731
         R_in = R
     else:
@@ -233,7 +248,7 @@ def _root_array(m: _Model, travel: Array, rack: Array, steps: int = MAX_STEPS):
             mid = (lo + hi) // 2
             go = KT[row, mid] <= t
             lo, hi = np.where(wide & go, mid, lo), np.where(wide & ~go, mid, hi)
-        c = np.clip(lo, 0, KT.shape[1] - 2)
+        c = np.minimum(np.maximum(lo, 0), KT.shape[1] - 2)
         at = lambda K, j: K[row, j]  # noqa: E731
         R_in = {key: R[key][idx] for key in ("theta_lo", "theta_hi", "kind_lo", "kind_hi", "travel_lo", "travel_hi")}
     a, b = at(KTh, c), at(KTh, c + 1)
@@ -250,6 +265,9 @@ def _iterate(m: _Model, info: dict, idx, t, r, x, a, b, ends, steps: int):
     o = V.ARRAY
     for _ in range(steps):
         met, polish, nxt, a, b = _step(o, x, _kinematics(o, m, x, r), m.W0[2] + t, a, b, *ends)
+        if not met.any():  # (the first step from the guesses, as a rule: nothing to gather)
+            x = nxt
+            continue
         done = idx[met]
         info["theta"][done], info["theta_met"][done], info["converged"][done] = polish[met], x[met], True
         keep = ~met
@@ -271,8 +289,9 @@ def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Arr
         info["theta"][idx], info["theta_met"][idx] = x, x
     k = _kinematics(V.ARRAY, m, info["theta"], rack, full=True)
     if rest is not None:
-        f = k["W"][2][idx] - (m.W0[2] + t)
-        good = k["feasible"][idx] & (np.abs(f) <= UNPOLISHED_TOL_MM)
+        at = slice(None) if idx.size == travel.size else idx  # (every element: views, no gathers)
+        f = k["W"][2][at] - (m.W0[2] + t)
+        good = k["feasible"][at] & (np.abs(f) <= UNPOLISHED_TOL_MM)
         info["converged"][idx[good]] = True
         bad = ~good
         if bad.any():
@@ -392,6 +411,8 @@ def _status(o, k: dict, converged):
     toggle_u = k["margin_u"] <= TOGGLE_TOL_MM
     toggle_t = k["margin_t"] <= TOGGLE_TOL_MM
     flat = abs(k["vWz"]) <= MIN_TRAVEL_RATE_MM_PER_RAD
+    if o.is_array and not (toggle_u | toggle_t | flat).any():  # (no pose singular: the common case)
+        return np.where(converged, STATUS_OK, STATUS_INFEASIBLE), np.zeros(np.shape(converged), np.int8)
     kind = o.where(toggle_u, _UPPER, o.where(toggle_t, _TIE, o.where(flat, _EXTREMUM, _NONE)))
     singular = o.or_(toggle_u, toggle_t, flat)
     code = o.where(converged, o.where(singular, STATUS_SINGULAR, STATUS_OK), STATUS_INFEASIBLE)
