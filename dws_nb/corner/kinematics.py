@@ -56,7 +56,7 @@ def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
     gap = o.maximum(o.maximum(dmin - R, R - dmax), 0.0)
     margin = o.minimum(R - dmin, dmax - R)
     cos_ = o.div(R * R - base, rho, 1.0)
-    cos_ = o.minimum(o.maximum(cos_, -1.0), 1.0)  # a loop that does not close is drawn at nearest approach
+    cos_ = o.clip1(cos_)  # a loop that does not close is drawn at nearest approach
     sin_ = sign * o.sqrt(1.0 - cos_ * cos_)
     ph = V.scale(o.div(1.0, pn, 0.0), p)
     u = V.comb(cos_, ph, sin_, V.cross(k, ph))
@@ -146,7 +146,7 @@ def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
 def _pose(o, m: _Model, up: dict, rack, full: bool = False) -> dict:
     """:func:`_kinematics` from the rack-independent part ``up`` (:func:`_upper_pose`); its
     arrays and ``rack`` broadcast together (one upper loop for many racks)."""
-    L, vL, u, U, e, phid, w_perp = (up[n] for n in ("L", "vL", "u", "U", "e", "phid", "w_perp"))
+    L, vL, u, U, e, phid, w_perp = up["L"], up["vL"], up["u"], up["U"], up["e"], up["phid"], up["w_perp"]
     gap_u = up["gap_u"]
     I, c_t, g, gap_t, margin_t = _tie_loop(o, m, L, e, rack)
     h = V.cross(e, g)

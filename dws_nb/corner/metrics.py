@@ -198,10 +198,17 @@ def _note(bits: int, present) -> str:
 
 def _far(o, *offsets):
     """True where the planar offset is beyond AT_INFINITY_MM (or NaN)."""
-    s = 0.0
-    for x in offsets:
+    s = offsets[0] * offsets[0]
+    for x in offsets[1:]:
         s = s + x * x
     return o.not_(s <= AT_INFINITY_MM * AT_INFINITY_MM)
+
+
+def _dot_xy(a: V.Vec, h) -> object:
+    """``a . h`` for a horizontal ``h`` given by its x and y components (the sum without
+    ``a_z 0``: the same value, ``a`` being finite wherever ``h`` is, and the outputs adding
+    0 or NaN after it; tests/test_corner_metrics.py checks it against the full product)."""
+    return a[0] * h[0] + a[1] * h[1]
 
 
 def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
@@ -228,17 +235,17 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     G = V.axpy((z_g - L[2]) / kz, kv, L)
     A_w = V.axpy((W[2] - L[2]) / kz, kv, L)
     inv_ah = o.div(1.0, a_h, nan)
-    ov = (a[0] * inv_ah, a[1] * inv_ah, 0.0)
-    hv = (side * a[1] * inv_ah, -side * a[0] * inv_ah, 0.0)
+    ov = (a[0] * inv_ah, a[1] * inv_ah)  # horizontal: their z components are 0
+    hv = (side * a[1] * inv_ah, -side * a[0] * inv_ah)
     CG = V.sub(C, G)
     WA = V.sub(W, A_w)
     und = o.where(flat, nan, 0.0)
-    out["scrub_radius_mm"] = V.dot(CG, ov) + und
-    out["kingpin_offset_wc_mm"] = V.dot(WA, ov) + und
-    cog = -V.dot(CG, hv) + und
+    out["scrub_radius_mm"] = _dot_xy(CG, ov) + und
+    out["kingpin_offset_wc_mm"] = _dot_xy(WA, ov) + und
+    cog = -_dot_xy(CG, hv) + und
     out["caster_offset_ground_mm"] = cog
     out["mechanical_trail_mm"] = cog * o.cos(caster)
-    out["hub_offset_mm"] = V.dot(WA, hv) + und
+    out["hub_offset_mm"] = _dot_xy(WA, hv) + und
     flags = o.where(flat, R_AXIS_FLAT, 0)
     # the upright-fixed point at C, per mm of travel
     vC = V.add(vL, V.cross(w, V.sub(C, L)))

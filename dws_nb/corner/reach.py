@@ -354,10 +354,10 @@ def _arc(m: _Model, A: Array, E: Array, kind_E: Array, racks: Array, n: int, dep
     first[ok[rows, first]] = n + 1  # (every sample is fine)
     # a loop that opens and closes again (or touches its toggle), or a fold, between two
     # samples before the first failure
-    c, rc, jc = _dip_candidates(np.stack((mt, fv)), first)
+    c, rc, jc = _dip_candidates(np.array((mt, fv)), first)
     # every sample of every row is fine: each ends at E by kind_E (but a cell sampled again goes
     # on below, as the cell branch takes it, so that its end does not depend on the other rows)
-    if not c.size and first.min() > n and not np.any(kind_E == _CELL):
+    if not c.size and first.min() > n and not (kind_E == _CELL).any():
         return {"theta": _theta(A, E, np.ones(nr)), "kind": np.array(kind_E), "empty": np.zeros(nr, bool),
                 "first": first, "th": th, "tr": tr, "vz": vz, "mt": mt, "gu": gu}
     fc = np.minimum(first, n)

@@ -143,8 +143,10 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
         step = o.div(2.0 * (d - o.sqrt(d * d_t)), o.where(rising, vz, 0.0), math.nan)
         newton = o.where(fold == fold, x + o.where(fold > target_z, 1.0, -1.0) * step, newton)
     steep = (b - a) <= 8.0 * _EPS * o.maximum(1.0, abs(x))
-    met = o.and_(feas, o.or_(abs(f) <= TRAVEL_TOL_MM, o.and_(steep, abs(f) <= STEEP_TRAVEL_TOL_MM)))
-    polish = o.where(o.and_(rising, abs(f) <= TRAVEL_TOL_MM, newton == newton), newton, x)
+    af = abs(f)
+    close = af <= TRAVEL_TOL_MM
+    met = o.and_(feas, o.or_(close, o.and_(steep, af <= STEEP_TRAVEL_TOL_MM)))
+    polish = o.where(o.and_(rising, close, newton == newton), newton, x)
     nxt = o.where(o.and_(newton > a, newton < b), newton, 0.5 * (a + b))
     return met, polish, nxt, a, b
 
