@@ -435,3 +435,25 @@ def test_outputs_of_assembled_poses_do_not_depend_on_failures_beside_them():
         assert np.array_equal(alone[key], mixed[key][:-1]), key
         assert alone[key].shape == t.shape and alone[key].flags.writeable and np.isnan(mixed[key][-1])
     assert np.array_equal(alone.flags, mixed.flags[:-1])
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_ground_plane_offsets_equal_the_full_dot_products_bit_for_bit(name, monkeypatch):
+    """metrics._dot_xy drops the zero z term of the horizontal directions' dot products: the
+    offsets equal those of the full three-component product, bit for bit (sign of zero too),
+    over the preset's grid and beyond its reach (NaN rows)."""
+    from dws_nb import _ops as V
+
+    d = dws_nb.load_preset(name)
+    rng = D.PRESET_RANGES[name]
+    t, r = np.linspace(*rng["travel_mm"], 31) * 1.5, np.linspace(*rng["rack_mm"], 7)
+    poses = [S.solve(d, *np.meshgrid(t, r)), S.solve(d, 12.5, 3.0), S.solve(d, 0.0, 0.0)]
+    keys = ("scrub_radius_mm", "kingpin_offset_wc_mm", "caster_offset_ground_mm", "mechanical_trail_mm",
+            "hub_offset_mm")
+    got = [M.compute(p) for p in poses]
+    monkeypatch.setattr(M, "_dot_xy", lambda a, h: V.dot(a, (h[0], h[1], 0.0)))
+    want = [M.compute(p) for p in poses]
+    for g, w in zip(got, want):
+        for k in keys:
+            a, b = np.asarray(g[k]), np.asarray(w[k])
+            assert np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b)), k

@@ -9,6 +9,7 @@ from dws_nb.corner import design as D
 from dws_nb.corner import metrics as M
 from dws_nb.corner import solve as S
 from dws_nb.corner import model as corner_model
+from dws_nb import _ops as V
 from reference import MOVING, least_squares_solver
 
 
@@ -535,3 +536,64 @@ def test_more_racks_than_the_cache_holds_solve_again_the_same(monkeypatch):
     both = S.solve(d, 5.0, mixed)
     assert np.array_equal(both.lca_angle_rad[:30], first.lca_angle_rad[:30], equal_nan=True)
     assert [both.message[i] for i in range(30)] == [first.message[i] for i in range(30)]
+
+
+# ----------------------------------------------------------------------------- shortcuts of a block
+
+
+def _bits(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b))
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_a_block_with_every_target_inside_equals_one_with_an_out_of_reach_element(name):
+    """The block without gathers (every target inside its reach) gives, bit for bit, what the
+    general path (gathers of the elements inside) gives for the same elements."""
+    d = dws_nb.load_preset(name)
+    m = corner_model.model(d)
+    t = np.linspace(*D.PRESET_RANGES[name]["travel_mm"], 41)
+    for rack in (np.zeros(t.size), np.linspace(*D.PRESET_RANGES[name]["rack_mm"], t.size)):
+        inside = S.solve_flat(m, t, rack)
+        assert np.all(inside.ok)
+        mixed = S.solve_flat(m, np.append(t, 1e4), np.append(rack, rack[-1]))
+        assert mixed.status[-1] == "infeasible"
+        for key in ("theta", "theta_met", "converged", "fail", "reach", "gap", "limit_theta", "singular"):
+            assert _bits(inside._info[key], mixed._info[key][:-1]), key
+        for n, p in inside.points.items():
+            assert _bits(p, mixed.points[n][:-1]), n
+        assert _bits(inside.residual_mm, mixed.residual_mm[:-1])
+
+
+def test_the_guess_without_folds_equals_the_general_inverse_element_by_element():
+    """The array guess returns the Hermite inverse directly where no slope is undefined; the
+    scalar path (which always takes the general expression) gives the same bits, and so it
+    does next to a fold (a NaN slope)."""
+    rng = np.random.default_rng(5)
+    n = 200
+    T0 = rng.uniform(-10, 10, n)
+    T1 = T0 + rng.uniform(0.0, 2.0, n)
+    th0 = rng.uniform(-1, 1, n)
+    th1 = th0 + rng.uniform(0.0, 0.1, n)
+    s0, s1 = rng.uniform(0.001, 0.1, n), rng.uniform(0.001, 0.1, n)
+    travel = T0 + rng.uniform(-0.1, 1.1, n) * (T1 - T0)
+    T1[:5] = T0[:5]  # clamped knots beyond an end: a cell of no height
+    for slopes in ((s0, s1), (np.where(np.arange(n) % 7 == 0, np.nan, s0), np.where(np.arange(n) % 5 == 0, np.nan, s1))):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            got = S._guess(V.ARRAY, travel, T0, T1, th0, th1, *slopes)
+        want = [S._guess(V.SCALAR, *(float(v[i]) for v in (travel, T0, T1, th0, th1, *slopes))) for i in range(n)]
+        assert _bits(got, want)
+
+
+def test_the_status_without_a_singular_pose_equals_the_general_choice():
+    d = dws_nb.load_preset("fs_front")
+    m = corner_model.model(d)
+    theta = np.linspace(-0.3, 0.3, 50)
+    k = S._kinematics(V.ARRAY, m, theta, np.zeros(theta.size), full=True)
+    conv = np.arange(theta.size) % 3 != 0
+    code, kind = S._status(V.ARRAY, k, conv)
+    assert not np.any(np.asarray(kind)) and np.array_equal(code, np.where(conv, 0, 1))
+    for i in range(theta.size):  # against the scalar path, which always takes the general choice
+        ki = {n: float(k[n][i]) for n in ("margin_u", "margin_t", "vWz")}
+        c, s = S._status(V.SCALAR, ki, bool(conv[i]))
+        assert (c, s) == (code[i], kind[i])
