@@ -457,3 +457,34 @@ def test_ground_plane_offsets_equal_the_full_dot_products_bit_for_bit(name, monk
         for k in keys:
             a, b = np.asarray(g[k]), np.asarray(w[k])
             assert np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b)), k
+
+
+def _masked_quotient_designs():
+    a = np.array([0.0, math.cos(math.radians(1.5)), math.sin(math.radians(1.5))])
+    parallel = corner(lca_front=[200.0, 300.0, 150.0], lca_rear=[-200.0, 300.0, 150.0], lca_outer=[0.0, 700.0, 150.0],
+                      uca_front=[150.0, 300.0, 450.0], uca_rear=[-200.0, 300.0, 450.0], uca_outer=[0.0, 700.0, 450.0],
+                      spindle_point=np.array([0.0, 760.0, 300.0]) - 60.0 * a)
+    flat = corner(uca_front=[150.0, 300.0, 200.0], uca_rear=[-150.0, 300.0, 200.0], uca_outer=[0.0, 450.0, 300.0],
+                  lca_front=[150.0, 200.0, 100.0], lca_rear=[-150.0, 200.0, 100.0], lca_outer=[0.0, 600.0, 300.0],
+                  tie_inner=[100.0, 250.0, 250.0], tie_outer=[100.0, 550.0, 300.0], wheel_center=[0.0, 650.0, 250.0],
+                  spindle_point=[0.0, 600.0, 250.0], loaded_radius=250.0)
+    return [parallel, flat, planar_corner()[0], *(dws_nb.load_preset(n) for n in D.PRESETS)]
+
+
+@pytest.mark.parametrize("i", range(6))
+def test_masked_quotients_equal_the_guarded_division_bit_for_bit(i, monkeypatch):
+    """metrics._ratio divides plainly on arrays where a zero divisor's output is masked (NaN
+    with its flag): the outputs and flags equal those of the guarded ``ops.div``, bit for bit,
+    with instant centres at infinity (parallel arms), a flat steering axis, and infeasible rows."""
+    d = _masked_quotient_designs()[i]
+    t = np.linspace(-80.0, 80.0, 33) * 4.0  # beyond the reach too (NaN rows)
+    poses = [S.solve(d, *(g.ravel() for g in np.meshgrid(t, [-20.0, 0.0, 20.0]))), S.solve(d, 0.0, 0.0)]
+    got = [M.compute(p) for p in poses]
+    monkeypatch.setattr(M, "_ratio", lambda o, a, b: o.div(a, b, math.nan))
+    want = [M.compute(p) for p in poses]
+    for g, w in zip(got, want):
+        assert np.array_equal(np.asarray(g.flags), np.asarray(w.flags))
+        assert g.reasons == w.reasons
+        for k in w:
+            a, b = np.asarray(g[k]), np.asarray(w[k])
+            assert np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b)), k

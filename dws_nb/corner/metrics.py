@@ -204,6 +204,13 @@ def _far(o, *offsets):
     return o.not_(s <= AT_INFINITY_MM * AT_INFINITY_MM)
 
 
+def _ratio(o, a, b):
+    """``a / b`` for an output that is masked (NaN, with its flag) wherever ``b`` is 0: on
+    arrays the plain quotient (inf or NaN there, under the caller's errstate), a third of the
+    numpy calls of ``o.div``; on one pose ``o.div`` (NaN there: Python raises on 0)."""
+    return a / b if o.is_array else o.div(a, b, math.nan)
+
+
 def _dot_xy(a: V.Vec, h) -> object:
     """``a . h`` for a horizontal ``h`` given by its x and y components (the sum without
     ``a_z 0``: the same value, ``a`` being finite wherever ``h`` is, and the outputs adding
@@ -249,7 +256,7 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     flags = o.where(flat, R_AXIS_FLAT, 0)
     # the upright-fixed point at C, per mm of travel
     vC = V.add(vL, V.cross(w, V.sub(C, L)))
-    rc = C[2] + C[1] * o.div(vC[1], vC[2], nan) - z_g
+    rc = C[2] + C[1] * _ratio(o, vC[1], vC[2]) - z_g
     bad = o.or_(_far(o, rc), o.not_(abs(vC[2]) > 0.0))
     out["roll_center_z_mm"] = o.where(bad, nan, rc)
     flags = flags + o.where(bad, R_RC_KIN, 0)
@@ -261,16 +268,16 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     r1 = V.dot(nu, uf) - nu[0] * W[0]
     r2 = V.dot(nl, lf) - nl[0] * W[0]
     det = nu[1] * nl[2] - nu[2] * nl[1]
-    inv = o.div(1.0, det, nan)
+    inv = _ratio(o, 1.0, det)
     icy = (r1 * nl[2] - nu[2] * r2) * inv
     icz = (nu[1] * r2 - nl[1] * r1) * inv
-    rcp = C[2] - C[1] * o.div(icz - C[2], icy - C[1], nan) - z_g
+    rcp = C[2] - C[1] * _ratio(o, icz - C[2], icy - C[1]) - z_g
     bad = o.or_(_far(o, icy - C[1], icz - C[2]), _far(o, rcp))
     out["roll_center_planes_z_mm"] = o.where(bad, nan, rcp)
     flags = flags + o.where(bad, R_RC_PLANES, 0)
     # front-view velocity pole in the plane x = W_x
     rx = W[0] - L[0]
-    inv = o.div(1.0, w[0], nan)
+    inv = _ratio(o, 1.0, w[0])
     fy = L[1] - (vL[2] - w[1] * rx) * inv
     fz = L[2] + (vL[1] + w[2] * rx) * inv
     dy, dz = fy - C[1], fz - C[2]
@@ -282,7 +289,7 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     flags = flags + o.where(bad, R_FVIC, 0)
     # side-view velocity pole in the plane y = W_y
     ry = W[1] - L[1]
-    inv = o.div(1.0, w[1], nan)
+    inv = _ratio(o, 1.0, w[1])
     sx = L[0] + (vL[2] + w[0] * ry) * inv
     sz = L[2] + (w[2] * ry - vL[0]) * inv
     dx, dz = sx - C[0], sz - C[2]
@@ -294,7 +301,7 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     flags = flags + o.where(bad, R_SVIC, 0)
     if "anti_dive_pct" in keys:
         veh = d.vehicle
-        tan = o.div(vC[0], vC[2], nan)
+        tan = _ratio(o, vC[0], vC[2])
         bad = o.not_(abs(vC[2]) > 0.0)
         out["anti_dive_pct"] = o.where(bad, nan, 100.0 * veh.front_brake_fraction * veh.wheelbase / veh.cg_height * tan)
         flags = flags + o.where(bad, R_ANTI_DIVE, 0)
@@ -303,13 +310,13 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
         vW = V.add(vL, V.cross(w, V.sub(W, L)))
         bad = o.not_(abs(vW[2]) > 0.0)
         out["anti_squat_pct"] = o.where(bad, nan, -100.0 * veh.rear_drive_fraction * veh.wheelbase / veh.cg_height
-                                        * o.div(vW[0], vW[2], nan))
+                                        * _ratio(o, vW[0], vW[2]))
         flags = flags + o.where(bad, R_ANTI_SQUAT, 0)
     if "anti_lift_pct" in keys:  # the brake force acts at the contact patch (outboard brakes)
         veh = d.vehicle
         bad = o.not_(abs(vC[2]) > 0.0)
         out["anti_lift_pct"] = o.where(bad, nan, -100.0 * (1.0 - veh.front_brake_fraction) * veh.wheelbase
-                                       / veh.cg_height * o.div(vC[0], vC[2], nan))
+                                       / veh.cg_height * _ratio(o, vC[0], vC[2]))
         flags = flags + o.where(bad, R_ANTI_LIFT, 0)
     out["track_change_mm"] = (C[1] - m.C0[1]) * side
     out["wheelbase_change_mm"] = W[0] - m.W0[0]
