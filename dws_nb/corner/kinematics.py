@@ -56,7 +56,7 @@ def _circle_sphere(o, c: V.Vec, k: V.Vec, r, s: V.Vec, R, sign):
     gap = o.maximum(o.maximum(dmin - R, R - dmax), 0.0)
     margin = o.minimum(R - dmin, dmax - R)
     cos_ = o.div(R * R - base, rho, 1.0)
-    cos_ = o.clip1(cos_)  # a loop that does not close is drawn at nearest approach
+    cos_ = o.minimum(o.maximum(cos_, -1.0), 1.0)  # a loop that does not close is drawn at nearest approach
     sin_ = sign * o.sqrt(1.0 - cos_ * cos_)
     ph = V.scale(o.div(1.0, pn, 0.0), p)
     u = V.comb(cos_, ph, sin_, V.cross(k, ph))
