@@ -597,3 +597,24 @@ def test_the_status_without_a_singular_pose_equals_the_general_choice():
         ki = {n: float(k[n][i]) for n in ("margin_u", "margin_t", "vWz")}
         c, s = S._status(V.SCALAR, ki, bool(conv[i]))
         assert (c, s) == (code[i], kind[i])
+
+
+@pytest.mark.parametrize("name", D.PRESETS)
+def test_cells_at_the_ends_of_the_reach_in_a_block_equal_a_loop_and_leave_the_others_alone(name):
+    """A block whose cells touch no end of the reach skips the ends' steps (None); a block with
+    targets in the end cells takes them: each element equals its scalar solve bit for bit, and
+    the interior elements do not change when end-cell targets join their block."""
+    d = dws_nb.load_preset(name)
+    m = corner_model.model(d)
+    R = corner_model.reach_at(m, 0.0)
+    lo, hi = float(R["travel_lo"]), float(R["travel_hi"])
+    KT = R["knot_travel"]
+    inner = np.linspace(float(KT[2]), float(KT[-3]), 9)
+    ends = np.array([lo + 1e-7 * (hi - lo), lo + 0.3 * (KT[1] - lo), hi - 0.3 * (hi - KT[-2]), hi - 1e-7 * (hi - lo)])
+    alone = S.solve_flat(m, inner, np.zeros(inner.size))
+    both = S.solve_flat(m, np.concatenate([inner, ends]), np.zeros(inner.size + ends.size))
+    assert _bits(alone._info["theta"], both._info["theta"][:inner.size])
+    for i, t in enumerate(np.concatenate([inner, ends])):
+        one = S.solve(d, float(t), 0.0)
+        assert one.status == both.status[i]
+        assert _bits(one._info["theta"], both._info["theta"][i]), (i, t)

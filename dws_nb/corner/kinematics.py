@@ -132,8 +132,8 @@ def _upper_pose(o, m: _Model, theta) -> dict:
     phid = o.div(V.dot(vL, dUL), V.dot(tU, dUL), math.nan)
     vU = V.scale(phid, tU)
     w_perp = V.scale(o.div(1.0, l_ul * l_ul, 0.0), V.cross(dUL, V.sub(vU, vL)))
-    return {"u_l": u_l, "L": L, "vL": vL, "u": u, "gap_u": gap_u, "margin_u": margin_u, "U": U, "e": e,
-            "phid": phid, "w_perp": w_perp}
+    return {"u_l": u_l, "L": L, "vL": vL, "u": u, "gap_u": gap_u, "margin_u": margin_u, "U": U, "dUL": dUL,
+            "l_ul": l_ul, "e": e, "phid": phid, "w_perp": w_perp}
 
 
 def _kinematics(o, m: _Model, theta, rack, full: bool = False) -> dict:
@@ -174,8 +174,8 @@ def _pose(o, m: _Model, up: dict, rack, full: bool = False) -> dict:
     C = V.axpy(m.radius, dn, W)
     per_mm = o.div(1.0, vWz, math.nan)
     u_l = up["u_l"]
-    out.update(S=S, a=a, C=C, u=u, u_l=u_l, w=V.scale(per_mm, w), vL=V.scale(per_mm, vL),
-               theta_rate=per_mm, phi_rate=phid * per_mm)
+    out.update(S=S, a=a, C=C, u=u, u_l=u_l, dUL=up["dUL"], l_ul=up["l_ul"], w=V.scale(per_mm, w),
+               vL=V.scale(per_mm, vL), theta_rate=per_mm, phi_rate=phid * per_mm)
     # the upper arm's angle from the design: u = cos(phi) e1_u + sin(phi) e2_u
     out["phi"] = o.atan2(V.dot(u, m.e2_u), V.dot(u, m.e1_u))
     if m.damper is not None:

@@ -233,11 +233,11 @@ def _values(o, m, k: dict, keys: tuple[str, ...]) -> tuple[dict, object]:
     out["camber_deg"] = -_DEG * o.atan2(a[2], a_h)
     out["toe_deg"] = _DEG * o.atan2(a[0], side * a[1])
     # steering axis
-    kv = V.sub(U, L)
+    kv = k["dUL"]  # U - L, and its length l_ul, as the solver has them
     caster = o.atan2(-kv[0], kv[2])
     out["caster_deg"] = _DEG * caster
     out["kpi_deg"] = _DEG * o.atan2(-side * kv[1], kv[2])
-    flat = abs(kv[2]) <= FLAT_AXIS_SINE * V.norm(o, kv)
+    flat = abs(kv[2]) <= FLAT_AXIS_SINE * k["l_ul"]
     kz = o.where(flat, 1.0, kv[2])
     G = V.axpy((z_g - L[2]) / kz, kv, L)
     A_w = V.axpy((W[2] - L[2]) / kz, kv, L)
@@ -355,7 +355,8 @@ def compute(pose: CornerPose) -> Metrics:
         values, flags = _values(V.ARRAY, m, pose._k, keys)
     shape = pose.shape
     code = np.asarray(pose.status_code)
-    flags = np.broadcast_to(np.asarray(flags, dtype=np.int64), shape)
+    if not (type(flags) is np.ndarray and flags.shape == shape and flags.dtype == np.int64):
+        flags = np.broadcast_to(np.asarray(flags, dtype=np.int64), shape)
     if not code.any():  # every element ok (the common sweep): the values as they are, where in shape
         values = {k: v if type(v) is np.ndarray and v.shape == shape and v.dtype == np.float64 else
                   np.array(np.broadcast_to(np.asarray(v, dtype=np.float64), shape)) for k, v in values.items()}

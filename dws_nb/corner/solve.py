@@ -117,7 +117,8 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
     angle, next angle, a, b).  Inside the reach the linkage closes; a point that does not
     (within round-off of an end) counts as beyond the nearer end (the reach contains 0).
 
-    In the cell next to an end of the reach at a toggle (``toggle``: its angle, else NaN)
+    In the cell next to an end of the reach at a toggle (``toggle``: its angle, else NaN;
+    None: no cell touches one)
     the travel goes like the square root of the distance to it: the Newton step is taken in
     ``u = sqrt|toggle - theta|``, where the travel is smooth (quadratic convergence); in
     the cell next to an end at a fold (``fold``: the wheel centre's height there, else NaN),
@@ -130,12 +131,12 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
     vz = k["vWz"]
     rising = o.and_(feas, vz > MIN_TRAVEL_RATE_MM_PER_RAD)
     newton = x - o.div(f, o.where(rising, vz, 0.0), math.nan)
-    if o.any(toggle == toggle):  # (most cells touch no end of the reach: skipped when none does)
+    if toggle is not None and o.any(toggle == toggle):  # (most cells touch no end of the reach: skipped when none does)
         sign = o.where(toggle - x > 0.0, 1.0, -1.0)  # theta = toggle - sign u^2: d theta / d u = -2 sign u
         u = o.sqrt(abs(toggle - x))
         u_next = u + o.div(f, o.where(rising, 2.0 * sign * vz * u, 0.0), math.nan)
         newton = o.where(toggle == toggle, toggle - sign * u_next * u_next, newton)
-    if o.any(fold == fold):
+    if fold is not None and o.any(fold == fold):
         # next to a fold (its travel ``fold``) the travel goes like the square of the distance
         # to it: Newton on sqrt|fold - travel|, which is smooth there
         d = abs(fold - (f + target_z))  # the travel's distance to the fold's, here and at the target
@@ -153,8 +154,11 @@ def _step(o, x, k: dict, target_z, a, b, toggle, fold):
 
 def _ends(o, R, th0, th1, w0z):
     """For the sample cell ``[th0, th1]``: the angle of an end of the reach at a toggle that
-    it touches, and the wheel centre's height at an end at a fold that it touches (else NaN)."""
+    it touches, and the wheel centre's height at an end at a fold that it touches (else NaN;
+    on arrays, None for both where no cell touches an end)."""
     hi, lo = th1 == R["theta_hi"], th0 == R["theta_lo"]
+    if o.is_array and not (hi.any() or lo.any()):  # (no cell at an end of its reach: the common case)
+        return None, None
     toggle_hi, toggle_lo = o.or_(R["kind_hi"] == _UPPER, R["kind_hi"] == _TIE), o.or_(R["kind_lo"] == _UPPER,
                                                                                       R["kind_lo"] == _TIE)
     toggle = o.where(o.and_(hi, toggle_hi), R["theta_hi"], o.where(o.and_(lo, toggle_lo), R["theta_lo"], math.nan))
@@ -276,7 +280,7 @@ def _iterate(m: _Model, info: dict, idx, t, r, x, a, b, ends, steps: int):
         if not keep.any():
             return None
         idx, t, r, x, a, b = idx[keep], t[keep], r[keep], nxt[keep], a[keep], b[keep]
-        ends = tuple(e[keep] for e in ends)
+        ends = tuple(None if e is None else e[keep] for e in ends)
     return idx, t, r, x, a, b, ends
 
 
@@ -299,7 +303,8 @@ def _solve_array(m: _Model, travel: Array, rack: Array) -> tuple[dict, dict, Arr
         if bad.any():
             sub = idx[bad]
             info["theta"][sub] = info["theta_met"][sub] = np.nan
-            _iterate(m, info, sub, t[bad], r[bad], x[bad], a[bad], b[bad], tuple(e[bad] for e in ends), MAX_STEPS)
+            rest_ends = tuple(None if e is None else e[bad] for e in ends)
+            _iterate(m, info, sub, t[bad], r[bad], x[bad], a[bad], b[bad], rest_ends, MAX_STEPS)
             again = sub[info["converged"][sub]]
             _scatter(k, _kinematics(V.ARRAY, m, info["theta"][again], rack[again], full=True), again)
     return _finish_array(m, info, travel, rack, k)
