@@ -290,9 +290,16 @@ def _represent(o, angles: tuple, at: int, ref: tuple) -> tuple[tuple, object, ob
         if high is not None:
             inside = inside & (v <= high)
         vals.append(v)
-        d = v - ref[k]
+        d = _less(v, ref[k])
         cost = cost + d * d
     return tuple(vals), inside, cost
+
+
+def _less(v, r):
+    """``v - r``: ``v`` itself for a reference of the Python float 0 (the neutral rule, in
+    every element), where the subtraction would give the same bits (``v - 0.0`` is ``v``, and
+    a square does not see a zero's sign), for arrays without the elementwise call."""
+    return v if type(r) is float and r == 0.0 else v - r
 
 
 # --------------------------------------------------------------------------------------
@@ -342,7 +349,7 @@ def _solve(o, p: Mapping, ref: tuple) -> dict:
         valid = valid & in_rod & o.not_(n & gimbal_rod)
         if not o.any(valid):
             continue
-        d = b - r[0]
+        d = _less(b, r[0])
         cost = (d * d + cost_up) + cost_rod
         k = (i * 2 + j) * 4 + m * 2 + n
         gimbal = gimbal_up | gimbal_rod

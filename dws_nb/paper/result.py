@@ -9,6 +9,7 @@ student understands.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import struct
 from typing import Mapping
 
 import numpy as np
@@ -17,8 +18,8 @@ from numpy.typing import NDArray
 from .. import _ops as V
 from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .kernel import _FULL_TURN, _candidates, _forward, _kernel, _points_array, _principal, _residual
-from .scalar import points as scalar_points
-from .model import CLOSE_TOL, DOMAIN, DOMAIN_TOL, LENGTH_TOL, TOGGLE_TOL, UNKNOWNS
+from .scalar import points as scalar_points, residual as scalar_residual
+from .model import CLOSE_TOL, DOMAIN, DOMAIN_TOL, LENGTH_TOL, POINTS, TOGGLE_TOL, UNKNOWNS
 
 Array = NDArray[np.float64]
 
@@ -51,6 +52,16 @@ def _made(cls, **fields):
     obj = object.__new__(cls)
     obj.__dict__.update(fields)
     return obj
+
+
+_PACK = struct.Struct(f"{3 * len(POINTS)}d").pack
+
+
+def _packed(flat: tuple) -> dict[str, Array]:
+    """The points of one pose from their 33 coordinates in ``POINTS`` order (``scalar.forward``'s
+    tuple) as read-only arrays ``(3,)``, rows of one block: the bytes of the floats, read by numpy
+    (a third of the time of ``np.fromiter``; an array on ``bytes`` is read-only)."""
+    return dict(zip(POINTS, np.frombuffer(_PACK(*flat)).reshape(-1, 3)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,7 +99,7 @@ class PaperSolution(StatusMixin):
         point in a ``beta`` sweep; ``LCAinF`` always) is its one value broadcast to
         ``S + (3,)`` (read-only); the others are arrays of their own.
     residual : float or array ``S``: max |equation| at the chosen solution (units).
-    n_solutions : int or array ``S``: the number of solutions inside the domain.
+    n_solutions : int or array ``S`` (int8): the number of solutions inside the domain (0-4).
     angles_unique : False where the chosen angles are at gimbal lock (pose exact, angles
         one valid choice among infinitely many).
     rule : ``"continuity"`` or ``"neutral"``, how the solution was chosen (``CHOICE_RULES``).
@@ -105,12 +116,12 @@ class PaperSolution(StatusMixin):
     _ref: tuple = field(repr=False)
     _chosen: object = field(repr=False)
     _found: tuple | None = field(default=None, repr=False)
-    _chosen_points: dict | None = field(default=None, repr=False)
+    _chosen_points: tuple | None = field(default=None, repr=False)  # scalar input: the 33 coordinates
 
     @_once
     def points(self) -> dict[str, Array]:
         """Global points of the chosen solution, name -> ``S + (3,)`` (see the class docstring)."""
-        return self._points if self._points is not None else _points_array(self._chosen_points)
+        return self._points if self._points is not None else _packed(self._chosen_points)
 
     @_once
     def _kernel(self) -> dict:
@@ -214,9 +225,9 @@ class PaperSolution(StatusMixin):
         if k == self._chosen:  # computed by the solve already; the arrays are read-only, so shared
             return _made(Assembly, unknowns=dict(self.unknowns), points=dict(self.points), residual=self.residual,
                          in_domain=True, toggle=toggle, gimbal=gimbal)
-        pts = scalar_points(self.params, values)
-        return _made(Assembly, unknowns=dict(zip(UNKNOWNS, values)), points=_points_array(pts),
-                     residual=_residual(V.SCALAR, pts), in_domain=True, toggle=toggle, gimbal=gimbal)
+        flat = scalar_points(self.params, values)
+        return _made(Assembly, unknowns=dict(zip(UNKNOWNS, values)), points=_packed(flat),
+                     residual=scalar_residual(flat), in_domain=True, toggle=toggle, gimbal=gimbal)
 
     def _assembly(self, k: int) -> Assembly:
         """Candidate ``k`` of the reference enumeration (scalar result, outside the domain) as an

@@ -25,7 +25,7 @@ from typing import Mapping
 
 from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR
 from .kernel import _HIGHS, _INV_TWO_PI, _LOWS, _NAN6, _TINY
-from .model import CLOSE_TOL, GIMBAL_TOL, LENGTH_TOL, PI, TOGGLE_TOL, TWO_PI, UNKNOWNS
+from .model import CLOSE_TOL, GIMBAL_TOL, LENGTH_TOL, PI, POINTS, TOGGLE_TOL, TWO_PI, UNKNOWNS
 
 _HALF_PI = PI / 2
 # the domain of each unknown after beta_cuc: (low, high), high None for a full turn
@@ -59,8 +59,24 @@ def _circle_sphere(c0, c1, c2, e10, e11, e12, e20, e21, e22, r, s0, s1, s2, R):
     return x, cm, sm, sqrt(1.0 - x * x), gap, margin, dmax - dmin <= TOGGLE_TOL, Rabs < dmin, A, B
 
 
+#: The keys of ``kernel._solve``'s result, in its order: the entries of :func:`solve_flat`'s tuple.
+KEYS = ("status", "unknowns", "n_solutions", "chosen", "points", "residual", "angles_unique", "found")
+# where UprightU, UCAout, UprightS and Rodout start in forward's flat tuple of points
+_UU, _UO, _US, _RO = (3 * POINTS.index(n) for n in ("UprightU", "UCAout", "UprightS", "Rodout"))
+
+
 def solve(p: Mapping[str, float], ref: tuple) -> dict:
-    """What ``kernel._solve(ops.SCALAR, p, ref)`` returns, for Python-float parameters ``p``."""
+    """What ``kernel._solve(ops.SCALAR, p, ref)`` returns, for Python-float parameters ``p``:
+    :func:`solve_flat`'s values by name, the points as ``name -> (x, y, z)``."""
+    out = dict(zip(KEYS, solve_flat(p, ref)))
+    flat = out["points"]
+    out["points"] = {n: flat[3 * i:3 * i + 3] for i, n in enumerate(POINTS)}
+    return out
+
+
+def solve_flat(p: Mapping[str, float], ref: tuple) -> tuple:
+    """:func:`solve`'s values as a tuple in ``KEYS`` order, the points as :func:`forward`'s flat
+    tuple (what ``solve_paper`` runs: it packs the points into arrays only when they are read)."""
     beta = p["beta"]
     cb, sb = cos(beta), sin(beta)
     txl = p["txlcu"]
@@ -194,16 +210,19 @@ def solve(p: Mapping[str, float], ref: tuple) -> dict:
         status = STATUS_SINGULAR
     else:
         status = STATUS_OK
-    (u0, u1, u2), (a0, a1, a2) = pts["UprightU"], pts["UCAout"]
-    (s0, s1, s2), (r0, r1, r2) = pts["UprightS"], pts["Rodout"]
-    residual = max(abs(u0 - a0), abs(u1 - a1), abs(u2 - a2), abs(s0 - r0), abs(s1 - r1), abs(s2 - r2))
-    return {"status": status, "unknowns": unknowns, "n_solutions": len(found), "chosen": chosen, "points": pts,
-            "residual": residual, "angles_unique": not (gimbal_c and found), "found": found}
+    return status, unknowns, len(found), chosen, pts, residual(pts), not (gimbal_c and found), found
 
 
-def forward(p: Mapping[str, float], u: tuple, trig: tuple) -> dict[str, tuple]:
+def residual(f: tuple):
+    """``kernel._residual`` of :func:`forward`'s flat tuple of points."""
+    return max(abs(f[_UU] - f[_UO]), abs(f[_UU + 1] - f[_UO + 1]), abs(f[_UU + 2] - f[_UO + 2]),
+               abs(f[_US] - f[_RO]), abs(f[_US + 1] - f[_RO + 1]), abs(f[_US + 2] - f[_RO + 2]))
+
+
+def forward(p: Mapping[str, float], u: tuple, trig: tuple) -> tuple:
     """What ``kernel._forward(ops.SCALAR, p, u)`` returns, for the unknowns ``u`` (a tuple in
-    ``UNKNOWNS`` order); ``trig``: cos and sin of ``alpha_cuc``, ``gamma_cuc`` and ``beta``."""
+    ``UNKNOWNS`` order), flat: the 33 coordinates of the points in ``POINTS`` order;
+    ``trig``: cos and sin of ``alpha_cuc``, ``gamma_cuc`` and ``beta``."""
     ca, sa, cg, sg, cB, sB = trig
     b_cuc, a_lcu, b_lcu, g_lcu, b_cr, g_cr = u
     cb, sb = cos(b_cuc), sin(b_cuc)
@@ -225,23 +244,23 @@ def forward(p: Mapping[str, float], u: tuple, trig: tuple) -> dict[str, tuple]:
     cbr, sbr, cgr, sgr = cos(b_cr), sin(b_cr), cos(g_cr), sin(g_cr)
     r0, r1, r2 = p["txcr"], p["tycr"], p["tzcr"]
     xL = p["xLCAout"]
-    return {
-        "UCAinF": (t0, t1, t2),
-        "UCAinR": (0.0 * x0 + yR * y0 + t0, 0.0 * x1 + yR * y1 + t1, 0.0 * x2 + yR * y2 + t2),
-        "UCAout": (xU * x0 + yU * y0 + t0, xU * x1 + yU * y1 + t1, xU * x2 + yU * y2 + t2),
-        "LCAinF": (0.0, 0.0, 0.0),
-        "LCAinR": (0.0, p["yLCAinR"], 0.0),
-        "LCAout": (xL * cB, p["yLCAout"], -xL * sB),
-        "UprightL": (L0, L1, L2),
-        "UprightU": (R00 * xUU + L0, m0 * xUU + L1, R20 * xUU + L2),
-        "UprightS": (R00 * xS + R01 * yS + R02 * zS + L0, m0 * xS + m1 * yS + m2 * zS + L1,
-                     R20 * xS + R21 * yS + R22 * zS + L2),
-        "Rodin": (r0, r1, r2),
-        "Rodout": (cgr * cbr * xR + r0, sgr * cbr * xR + r1, -sbr * xR + r2),
-    }
+    return (
+        t0, t1, t2,  # UCAinF
+        0.0 * x0 + yR * y0 + t0, 0.0 * x1 + yR * y1 + t1, 0.0 * x2 + yR * y2 + t2,  # UCAinR
+        xU * x0 + yU * y0 + t0, xU * x1 + yU * y1 + t1, xU * x2 + yU * y2 + t2,  # UCAout
+        0.0, 0.0, 0.0,  # LCAinF
+        0.0, p["yLCAinR"], 0.0,  # LCAinR
+        xL * cB, p["yLCAout"], -xL * sB,  # LCAout
+        L0, L1, L2,  # UprightL
+        R00 * xUU + L0, m0 * xUU + L1, R20 * xUU + L2,  # UprightU
+        R00 * xS + R01 * yS + R02 * zS + L0, m0 * xS + m1 * yS + m2 * zS + L1,
+        R20 * xS + R21 * yS + R22 * zS + L2,  # UprightS
+        r0, r1, r2,  # Rodin
+        cgr * cbr * xR + r0, sgr * cbr * xR + r1, -sbr * xR + r2,  # Rodout
+    )
 
 
-def points(p: Mapping[str, float], u: tuple) -> dict[str, tuple]:
+def points(p: Mapping[str, float], u: tuple) -> tuple:
     """:func:`forward` with the cosines and sines it takes computed here."""
     a, g, b = p["alpha_cuc"], p["gamma_cuc"], p["beta"]
     return forward(p, u, (cos(a), sin(a), cos(g), sin(g), cos(b), sin(b)))

@@ -8,6 +8,7 @@ over a sequence of ``beta`` by continuity.
 
 from __future__ import annotations
 
+from operator import itemgetter
 import os
 from typing import Mapping
 
@@ -19,7 +20,7 @@ from .._parallel import can_fork, run_blocks, shared_empty
 from .kernel import _FIXED, _candidates, _kernel, _solve
 from ..geometry import MAX_MAGNITUDE, MIN_MAGNITUDE, as_finite
 from .model import POINTS, UNKNOWNS, _mapping, resolve_params
-from .scalar import solve as solve_one
+from .scalar import solve_flat
 from .result import RULE_CONTINUITY, RULE_NEUTRAL, PaperSolution, _made
 
 Array = NDArray[np.float64]
@@ -60,18 +61,18 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
     rule = RULE_NEUTRAL if previous is None else RULE_CONTINUITY
     if not isinstance(p["beta"], np.ndarray):
         ref = _reference(previous, ())
-        out = solve_one(p, ref)
-        chosen_points, points = out["points"], None  # packed into arrays on first access
-        found = tuple(out["found"])
-    else:
-        shape = p["beta"].shape
-        ref = _reference(previous, shape)
-        found = chosen_points = None  # per-solution listings are for scalar input
-        out, points = _solve_chunks(p, ref, shape)
-    return _made(
+        # the points as 33 floats, packed into arrays when they are first read
+        status, unknowns, n_solutions, chosen, flat, residual, unique, found = solve_flat(p, ref)
+        return _made(PaperSolution, params=p, status_code=status, unknowns=unknowns, _points=None,
+                     residual=residual, n_solutions=n_solutions, angles_unique=unique, rule=rule, _ref=ref,
+                     _chosen=chosen, _found=tuple(found), _chosen_points=flat)
+    shape = p["beta"].shape
+    ref = _reference(previous, shape)
+    out, points = _solve_chunks(p, ref, shape)
+    return _made(  # per-solution listings (_found, _chosen_points) are for scalar input
         PaperSolution, params=p, status_code=out["status"], unknowns=out["unknowns"], _points=points,
         residual=out["residual"], n_solutions=out["n_solutions"], angles_unique=out["angles_unique"],
-        rule=rule, _ref=ref, _chosen=out["chosen"], _found=found, _chosen_points=chosen_points,
+        rule=rule, _ref=ref, _chosen=out["chosen"], _found=None, _chosen_points=None,
     )
 
 
@@ -87,9 +88,10 @@ CHUNK = 8192
 #: it cost about 3 ms here (4 ms with 400 MB resident), the time of some 7,000 solves.
 PARALLEL_MIN = 65536
 
-#: The per-element outputs besides the unknowns and points, with their dtypes (``chosen``, the
-#: internal candidate number 0-15, in one byte: fewer bytes per solve to write).
-_OUTPUTS = (("status", np.int8), ("n_solutions", np.int64), ("chosen", np.int8), ("residual", np.float64),
+#: The per-element outputs besides the unknowns and points, with their dtypes (``n_solutions``,
+#: 0-4, and ``chosen``, the internal candidate number 0-15, in one byte: fewer bytes per solve
+#: to write).
+_OUTPUTS = (("status", np.int8), ("n_solutions", np.int8), ("chosen", np.int8), ("residual", np.float64),
             ("angles_unique", np.bool_))
 
 
@@ -188,13 +190,25 @@ def _reference(previous, shape: tuple) -> tuple:
 def _plain_angles(previous: dict) -> tuple | None:
     """The six angles of a dict of plain floats that :func:`_preference` takes as they are
     (NaN -> 0), or None if any is missing or needs its checks."""
-    out = []
-    for n in UNKNOWNS:
-        v = previous.get(n)
-        if type(v) is not float or abs(v) > MAX_MAGNITUDE or 0 < abs(v) < MIN_MAGNITUDE:
+    try:
+        angles = _get_unknowns(previous)
+    except KeyError:
+        return None
+    low, high = MIN_MAGNITUDE, MAX_MAGNITUDE
+    for v in angles:  # the common case, kept fast: six floats the door takes as they are
+        if type(v) is not float or not (low <= v <= high or -high <= v <= -low or v == 0.0):
+            break
+    else:
+        return angles
+    out = []  # a NaN (fails every comparison above), or a value to refuse
+    for v in angles:
+        if type(v) is not float or abs(v) > high or 0 < abs(v) < low:
             return None  # NaN passes both tests
         out.append(0.0 if v != v else v)
     return tuple(out)
+
+
+_get_unknowns = itemgetter(*UNKNOWNS)
 
 
 def _preference(value, shape: tuple, key: str | None = None, given: tuple | None = None):
