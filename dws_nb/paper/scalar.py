@@ -141,6 +141,8 @@ def solve_flat(p: Mapping[str, float], ref: tuple) -> tuple:
             ul0, ul2 = u0 * cb - u2 * sb, u0 * sb + u2 * cb
             pl0, pl2 = p0 * cb - p2 * sb, p0 * sb + p2 * cb
             ql0, ql2 = q0 * cb - q2 * sb, q0 * sb + q2 * cb
+            g_root = atan2(u1, ul0)  # the upright's gamma in both poses (but at gimbal lock)
+            m_root = g_root < _LO3 or g_root > _HI3
             cc2, ss2, sc2, cs2 = cms * xs, sms * sxs, sms * xs, cms * sxs
             d = b - ref[0]
             cost_b = d * d
@@ -153,25 +155,33 @@ def solve_flat(p: Mapping[str, float], ref: tuple) -> tuple:
                     cph, sph = cc2 + ss2, sc2 - cs2
                 c2, s2 = cos_l * cph + sin_l * sph, cos_l * sph - sin_l * cph
                 # the upright's first ZYX triple (kernel._euler_zyx), then the one that can be inside
-                R01, R11 = c2 * pl0 + s2 * ql0, c2 * p1 + s2 * q1
+                # (each value by the same operations; alpha's computed only if the others are inside)
                 R21, R22 = c2 * pl2 + s2 * ql2, c2 * ql2 - s2 * pl2
                 cbu = hypot(R21, R22)
                 gimbal_up = cbu < GIMBAL_TOL
-                a_u, b_u, g_u = atan2(R21, R22), atan2(-ul2, cbu), atan2(u1, ul0)
                 if gimbal_up:
+                    R01, R11 = c2 * pl0 + s2 * ql0, c2 * p1 + s2 * q1
                     sign = 1.0 if -ul2 < 0.0 else -1.0
                     sigma = atan2(-sign * R01, R11)
                     excess = sigma - _HALF_PI if sigma > _HALF_PI else sigma + _HALF_PI if sigma < -_HALF_PI else 0.0
                     a_u, b_u, g_u = sigma - excess, -sign * _HALF_PI, sign * excess
-                m = g_u < _LO3 or g_u > _HI3
-                if m:
-                    if gimbal_up:
+                    m = g_u < _LO3 or g_u > _HI3
+                    if m:
                         continue
-                    a_u, b_u, g_u = a_u + PI, PI - b_u, g_u + PI
-                a_u = a_u - TWO_PI * floor((a_u - _LO1) * _INV_TWO_PI)
+                else:
+                    b_u, g_u, m = atan2(-ul2, cbu), g_root, m_root
+                    if m:
+                        b_u, g_u = PI - b_u, g_u + PI
                 b_u = b_u - TWO_PI * floor((b_u - _LO2) * _INV_TWO_PI)
                 g_u = g_u - TWO_PI * floor((g_u - _LO3) * _INV_TWO_PI)
-                if not (a_u <= _HI1 and b_u <= _HI2 and g_u <= _HI3):
+                if not (b_u <= _HI2 and g_u <= _HI3):
+                    continue
+                if not gimbal_up:
+                    a_u = atan2(R21, R22)
+                    if m:
+                        a_u = a_u + PI
+                a_u = a_u - TWO_PI * floor((a_u - _LO1) * _INV_TWO_PI)
+                if not a_u <= _HI1:
                     continue
                 d1, d2, d3 = a_u - ref[1], b_u - ref[2], g_u - ref[3]
                 cost_up = d1 * d1 + d2 * d2 + d3 * d3
