@@ -408,6 +408,25 @@ def test_fast_choice_agrees_with_the_full_enumeration_on_the_singular_cases():
     assert {"singular", "ok"} <= statuses
 
 
+def test_n_solutions_of_arrays_is_one_byte_integers_counting_the_in_domain_candidates():
+    r = dws_nb.solve_paper(beta=np.linspace(-1.2, 0.6, 3000))
+    assert r.n_solutions.dtype == np.int8  # 0-4: one byte per solve to write
+    np.testing.assert_array_equal(r.n_solutions, np.count_nonzero(r.valid, axis=-1))
+    assert {0, 1, 2} <= set(np.unique(r.n_solutions).tolist()) <= {0, 1, 2, 3, 4}
+
+
+def test_a_neutral_reference_of_floats_gives_the_bits_of_one_of_zero_arrays():
+    # the kernel skips subtracting a reference of the float 0.0; arrays of zeros are subtracted
+    P = _random_arrays(np.random.default_rng(11), 3000)
+    P["beta"] = np.linspace(-1.2, 0.6, 3000)
+    floats = _kernel_mod._solve(_ops.ARRAY, P, (0.0,) * 6)
+    zeros = _kernel_mod._solve(_ops.ARRAY, P, tuple(np.zeros(3000) for _ in range(6)))
+    for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+        np.testing.assert_array_equal(floats[key], zeros[key], err_msg=key)
+    for name in paper.UNKNOWNS:
+        np.testing.assert_array_equal(floats["unknowns"][name], zeros["unknowns"][name], err_msg=name)
+
+
 def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
     rng = np.random.default_rng(7)
     P = _random_arrays(rng, 5000)

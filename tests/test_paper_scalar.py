@@ -109,3 +109,40 @@ def test_results_made_without_init_are_the_dataclasses_init_makes():
     assert vars(made) == vars(init) and type(made) is PaperSolution
     with np.testing.assert_raises(dataclasses.FrozenInstanceError):
         made.rule = "other"
+
+
+def test_the_points_read_from_the_flat_tuple_are_the_kernels_points_read_only():
+    for beta in (-0.85, -0.4, 0.9):  # two solutions, one, none (NaN points)
+        r = dws_nb.solve_paper(beta=beta)
+        want = kernel._solve(_ops.SCALAR, r.params, (0.0,) * 6)["points"]
+        assert list(r.points) == list(paper.POINTS)
+        for n in paper.POINTS:
+            got = r.points[n]
+            assert got.shape == (3,) and got.dtype == np.float64 and not got.flags.writeable
+            assert _same(tuple(got.tolist()), want[n])
+        for a in r.solutions:  # the other solutions' points, packed the same way
+            pts = kernel._forward(_ops.SCALAR, r.params, a.unknowns)
+            assert all(_same(tuple(a.points[n].tolist()), pts[n]) and not a.points[n].flags.writeable
+                       for n in paper.POINTS)
+
+
+def test_the_fast_check_of_a_previous_dict_takes_what_the_full_check_takes():
+    from dws_nb.paper.solve import _plain_angles, _preference
+
+    rng = np.random.default_rng(5)
+    specials = [0.0, -0.0, math.nan, 1e-101, -1e-101, 1e-100, 1e6, -1e6, 1e6 + 1, -math.inf, math.inf, 3, True,
+                np.float64(0.2), None, "0.1"]
+    for _ in range(3000):
+        values = [float(v) for v in rng.uniform(-4, 4, 6)]
+        for j in np.flatnonzero(rng.random(6) < 0.3):
+            values[j] = specials[rng.integers(len(specials))]
+        previous = dict(zip(paper.UNKNOWNS, values))
+        if rng.random() < 0.05:
+            del previous[paper.UNKNOWNS[rng.integers(6)]]
+        got = _plain_angles(previous)
+        if got is None:  # the long way: every value of a dict of plain floats the door takes is fast
+            assert not all(type(previous.get(n)) is float and (abs(previous[n]) <= 1e6 or previous[n] != previous[n])
+                           and not 0 < abs(previous[n]) < 1e-100 for n in paper.UNKNOWNS)
+            continue
+        want = tuple(_preference(previous[n], (), n) for n in paper.UNKNOWNS)
+        assert _same(got, want)

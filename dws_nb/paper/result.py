@@ -55,13 +55,14 @@ def _made(cls, **fields):
 
 
 _PACK = struct.Struct(f"{3 * len(POINTS)}d").pack
+_POINT = np.dtype((np.float64, 3))  # read from a buffer, an array (n, 3) without a reshape
 
 
 def _packed(flat: tuple) -> dict[str, Array]:
     """The points of one pose from their 33 coordinates in ``POINTS`` order (``scalar.forward``'s
     tuple) as read-only arrays ``(3,)``, rows of one block: the bytes of the floats, read by numpy
     (a third of the time of ``np.fromiter``; an array on ``bytes`` is read-only)."""
-    return dict(zip(POINTS, np.frombuffer(_PACK(*flat)).reshape(-1, 3)))
+    return dict(zip(POINTS, np.frombuffer(_PACK(*flat), _POINT)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,7 +177,8 @@ class PaperSolution(StatusMixin):
     @_once
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
-        self._require_scalar("solutions")
+        if self._found is None:
+            self._require_scalar("solutions")
         return tuple([self._solution(*found) for found in self._found])
 
     @property
