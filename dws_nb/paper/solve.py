@@ -81,9 +81,9 @@ def solve_paper(params: Mapping[str, ArrayLike] | None = None, *, previous: Arra
 #: :mod:`dws_nb._parallel` for where and how it forks (elsewhere: one core).
 WORKERS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 #: Elements solved per block in array mode: blocks whose temporaries stay in the core's
-#: cache run several times faster than whole million-element arrays (8192 measured best
-#: here; smaller blocks pay numpy's per-call overhead).
-CHUNK = 8192
+#: cache run several times faster than whole million-element arrays (16384 measured best
+#: here, 5-10% ahead of 8192 and of 32768; smaller blocks pay numpy's per-call overhead).
+CHUNK = 16384
 #: Arrays of fewer elements are solved in this process alone: forking a child and reaping
 #: it cost about 3 ms here (4 ms with 400 MB resident), the time of some 7,000 solves.
 PARALLEL_MIN = 65536
