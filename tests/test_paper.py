@@ -575,3 +575,15 @@ def test_points_of_scalar_parameters_are_one_value_broadcast_and_equal_per_eleme
             assert copies.points[name].strides[0] != 0
     # every parameter an array: only LCAinF, the lower arm's hinge at the origin, is one value
     assert [n for n in paper.POINTS if copies.points[n].strides[0] == 0] == ["LCAinF"]
+
+
+def test_params_then_overrides_each_name_checked_once_where_it_first_appears():
+    got = paper.resolve_params({"beta": 0.1, "xRodout": 1.7}, beta=0.2, tzcr=0.9)
+    assert (got["beta"], got["xRodout"], got["tzcr"]) == (0.2, 1.7, 0.9)
+    with pytest.raises(ValueError, match="unknown parameter 'nope'"):
+        paper.resolve_params({"beta": 0.1, "nope": 1.0}, other=2.0)
+    with pytest.raises(ValueError, match="unknown parameter 'other'"):
+        paper.resolve_params({"beta": 0.1}, other=2.0)
+    # of two refused values the first in Table 2 is named, wherever each was given
+    with pytest.raises(ValueError, match="parameter 'xUCAout'"):
+        paper.resolve_params({"beta": np.nan}, xUCAout=np.inf)

@@ -360,12 +360,11 @@ def resolve_params(params: Mapping[str, ArrayLike] | None = None, **overrides: A
     ``TypeError`` if ``params`` is not a mapping, ``ValueError`` naming an unknown
     parameter, a refused value, or shapes that do not broadcast.
     """
-    given: dict[str, object] = {}
-    for source in (_mapping(params, "params"), overrides):
-        for name, value in source.items():
-            if name not in PARAMETER_BY_NAME:
-                raise ValueError(f"unknown parameter {name!r}; the Table 2 names are: {', '.join(PARAMETER_NAMES)}")
-            given[name] = value
+    # params then overrides, each name where it first appears (the order of the checks below)
+    given = overrides if params is None else {**_mapping(params, "params"), **overrides}
+    for name in given:
+        if name not in PARAMETER_BY_NAME:
+            raise ValueError(f"unknown parameter {name!r}; the Table 2 names are: {', '.join(PARAMETER_NAMES)}")
     scalars: dict[str, float] = dict(BASELINE)  # in Table 2 order
     arrays: dict[str, Array] = {}
     low, high = MIN_MAGNITUDE, MAX_MAGNITUDE

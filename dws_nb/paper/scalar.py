@@ -31,6 +31,7 @@ _HALF_PI = PI / 2
 # the domain of each unknown after beta_cuc: (low, high), high None for a full turn
 (_LO1, _LO2, _LO3, _LO4, _LO5), (_HI1, _HI2, _HI3, _HI4, _HI5) = _LOWS[1:], _HIGHS[1:]
 assert _HI4 is None and None not in (_HI1, _HI2, _HI3, _HI5)  # beta_cr is the one full turn
+assert UNKNOWNS == ("beta_cuc", "alpha_lcu", "beta_lcu", "gamma_lcu", "beta_cr", "gamma_cr")  # solve_flat's dict
 
 
 def _circle_sphere(c0, c1, c2, e10, e11, e12, e20, e21, e22, r, s0, s1, s2, R):
@@ -212,7 +213,8 @@ def solve_flat(p: Mapping[str, float], ref: tuple) -> tuple:
                 found.append((k, vals, toggle, gimbal))
     if not found:
         values = _NAN6
-    unknowns = dict(zip(UNKNOWNS, values))
+    v0, v1, v2, v3, v4, v5 = values
+    unknowns = {"beta_cuc": v0, "alpha_lcu": v1, "beta_lcu": v2, "gamma_lcu": v3, "beta_cr": v4, "gamma_cr": v5}
     pts = forward(p, values, (ca, sa, cg, sg, cb, sb))
     if not found:
         status = STATUS_INFEASIBLE
