@@ -408,6 +408,25 @@ def test_fast_choice_agrees_with_the_full_enumeration_on_the_singular_cases():
     assert {"singular", "ok"} <= statuses
 
 
+def test_n_solutions_of_arrays_is_one_byte_integers_counting_the_in_domain_candidates():
+    r = dws_nb.solve_paper(beta=np.linspace(-1.2, 0.6, 3000))
+    assert r.n_solutions.dtype == np.int8  # 0-4: one byte per solve to write
+    np.testing.assert_array_equal(r.n_solutions, np.count_nonzero(r.valid, axis=-1))
+    assert {0, 1, 2} <= set(np.unique(r.n_solutions).tolist()) <= {0, 1, 2, 3, 4}
+
+
+def test_a_neutral_reference_of_floats_gives_the_bits_of_one_of_zero_arrays():
+    # the kernel skips subtracting a reference of the float 0.0; arrays of zeros are subtracted
+    P = _random_arrays(np.random.default_rng(11), 3000)
+    P["beta"] = np.linspace(-1.2, 0.6, 3000)
+    floats = _kernel_mod._solve(_ops.ARRAY, P, (0.0,) * 6)
+    zeros = _kernel_mod._solve(_ops.ARRAY, P, tuple(np.zeros(3000) for _ in range(6)))
+    for key in ("status", "n_solutions", "chosen", "residual", "angles_unique"):
+        np.testing.assert_array_equal(floats[key], zeros[key], err_msg=key)
+    for name in paper.UNKNOWNS:
+        np.testing.assert_array_equal(floats["unknowns"][name], zeros["unknowns"][name], err_msg=name)
+
+
 def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
     rng = np.random.default_rng(7)
     P = _random_arrays(rng, 5000)
@@ -556,3 +575,15 @@ def test_points_of_scalar_parameters_are_one_value_broadcast_and_equal_per_eleme
             assert copies.points[name].strides[0] != 0
     # every parameter an array: only LCAinF, the lower arm's hinge at the origin, is one value
     assert [n for n in paper.POINTS if copies.points[n].strides[0] == 0] == ["LCAinF"]
+
+
+def test_params_then_overrides_each_name_checked_once_where_it_first_appears():
+    got = paper.resolve_params({"beta": 0.1, "xRodout": 1.7}, beta=0.2, tzcr=0.9)
+    assert (got["beta"], got["xRodout"], got["tzcr"]) == (0.2, 1.7, 0.9)
+    with pytest.raises(ValueError, match="unknown parameter 'nope'"):
+        paper.resolve_params({"beta": 0.1, "nope": 1.0}, other=2.0)
+    with pytest.raises(ValueError, match="unknown parameter 'other'"):
+        paper.resolve_params({"beta": 0.1}, other=2.0)
+    # of two refused values the first in Table 2 is named, wherever each was given
+    with pytest.raises(ValueError, match="parameter 'xUCAout'"):
+        paper.resolve_params({"beta": np.nan}, xUCAout=np.inf)
