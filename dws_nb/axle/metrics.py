@@ -127,7 +127,7 @@ class AxleMetrics:
     def reasons(self) -> dict[str, str]:
         """Column key -> why it is NaN somewhere among the assembled rows."""
         out: dict[str, str] = {}
-        bits = int(np.bitwise_or.reduce(np.atleast_1d(self.flags.astype(np.int64))))
+        bits = int(np.bitwise_or.reduce(np.asarray(self.flags, dtype=np.int64), axis=None, initial=0))
         for bit, (text, keys) in REASONS.items():
             if bits & bit:
                 out.update({k: text for k in keys if k in self.axle})

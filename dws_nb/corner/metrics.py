@@ -173,7 +173,7 @@ class Metrics(Mapping):
         """key -> why it is NaN somewhere among the assembled poses (keys that are
         present in this result only)."""
         out: dict[str, str] = {}
-        bits = int(np.bitwise_or.reduce(np.atleast_1d(np.asarray(self.flags, dtype=np.int64))))
+        bits = int(np.bitwise_or.reduce(np.asarray(self.flags, dtype=np.int64), axis=None, initial=0))
         for bit, (text, keys) in REASONS.items():
             if bits & bit:
                 for k in keys:
