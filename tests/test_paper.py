@@ -408,9 +408,9 @@ def test_fast_choice_agrees_with_the_full_enumeration_on_the_singular_cases():
     assert {"singular", "ok"} <= statuses
 
 
-def test_n_solutions_of_arrays_is_one_byte_integers_counting_the_in_domain_candidates():
+def test_n_solutions_of_arrays_is_int64_counting_the_in_domain_candidates():
     r = dws_nb.solve_paper(beta=np.linspace(-1.2, 0.6, 3000))
-    assert r.n_solutions.dtype == np.int8  # 0-4: one byte per solve to write
+    assert r.n_solutions.dtype == np.int64  # 0-4, but a user's r.n_solutions * 100 must not wrap
     np.testing.assert_array_equal(r.n_solutions, np.count_nonzero(r.valid, axis=-1))
     assert {0, 1, 2} <= set(np.unique(r.n_solutions).tolist()) <= {0, 1, 2, 3, 4}
 

@@ -100,7 +100,7 @@ class PaperSolution(StatusMixin):
         point in a ``beta`` sweep; ``LCAinF`` always) is its one value broadcast to
         ``S + (3,)`` (read-only); the others are arrays of their own.
     residual : float or array ``S``: max |equation| at the chosen solution (units).
-    n_solutions : int or array ``S`` (int8): the number of solutions inside the domain (0-4).
+    n_solutions : int or array ``S`` (int64): the number of solutions inside the domain (0-4).
     angles_unique : False where the chosen angles are at gimbal lock (pose exact, angles
         one valid choice among infinitely many).
     rule : ``"continuity"`` or ``"neutral"``, how the solution was chosen (``CHOICE_RULES``).

@@ -88,10 +88,10 @@ CHUNK = 16384
 #: it cost about 3 ms here (4 ms with 400 MB resident), the time of some 7,000 solves.
 PARALLEL_MIN = 65536
 
-#: The per-element outputs besides the unknowns and points, with their dtypes (``n_solutions``,
-#: 0-4, and ``chosen``, the internal candidate number 0-15, in one byte: fewer bytes per solve
-#: to write).
-_OUTPUTS = (("status", np.int8), ("n_solutions", np.int8), ("chosen", np.int8), ("residual", np.float64),
+#: The per-element outputs besides the unknowns and points, with their dtypes (``chosen``, the
+#: internal candidate number 0-15, in one byte: fewer bytes per solve to write; ``n_solutions``,
+#: public, stays int64 although it is 0-4: ``r.n_solutions * 100`` must not wrap around).
+_OUTPUTS = (("status", np.int8), ("n_solutions", np.int64), ("chosen", np.int8), ("residual", np.float64),
             ("angles_unique", np.bool_))
 
 
