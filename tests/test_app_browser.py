@@ -457,6 +457,10 @@ def test_no_kernel_error_no_console_error_and_nothing_from_the_internet(app, ser
     page, watch = app
     assert watch.kernel_errors == [], watch.kernel_errors[:3]
     assert watch.outside == [], watch.outside[:5]
+    # nor a script that would fetch from outside on some other page (nbconvert's mermaid loader)
+    scripts = page.evaluate("[...document.scripts].map(s => s.src + ' ' + s.textContent).join('\\n')")
+    outside = re.compile(r"""(?:import\(\s*["'`]|^)(https?://(?!127\.0\.0\.1[:/])[^\s"'`]+)""", re.M)
+    assert outside.findall(scripts) == []
     assert not WIDGET_ERRORS.search(page.locator("body").inner_text())
     bad = [m for m in watch.console if m.startswith(("error", "pageerror")) and not HARMLESS.search(m)]
     assert bad == [], bad[:5]
