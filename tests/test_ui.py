@@ -7,7 +7,7 @@ import dws_nb
 from dws_nb import paper
 from dws_nb.ui import PaperExplorer
 from dws_nb.ui.controls import slider_limits
-from dws_nb.ui.scene import ORANGE, PAPER, look_at_quaternion
+from dws_nb.ui.scene import DOT_REACH, ORANGE, PAPER, Dots, look_at_quaternion
 
 JOINT_INDEX = PAPER.joint_index
 
@@ -18,7 +18,7 @@ def app():
 
 
 def _scene_point(app, name):
-    return np.asarray(app.scene._joint_pos.array[JOINT_INDEX[name]], dtype=float) / PAPER.scale + app.scene.center
+    return np.asarray(app.scene.joints.xyz[JOINT_INDEX[name]], dtype=float) / PAPER.scale + app.scene.center
 
 
 def test_starts_at_table2_with_the_solvers_numbers(app):
@@ -55,11 +55,11 @@ def test_infeasible_setting_shows_the_message_and_a_disconnected_drawing(app):
     assert app.status.value.lower().count("infeasible") == 1  # the badge, not the reason's first word again
     rod_gap = np.linalg.norm(_scene_point(app, "Rodout") - _scene_point(app, "UprightS"))
     assert rod_gap == pytest.approx(1.27, abs=0.01)  # the open joint is drawn open
-    assert tuple(app.scene._joint_col.array[JOINT_INDEX["Rodout"]]) == pytest.approx(ORANGE)
+    assert tuple(app.scene.joints.rgb[JOINT_INDEX["Rodout"]]) == pytest.approx(ORANGE)
     # the next change still works
     app.sliders["xRodout"].value = 1.8
     assert "OK" in app.status.value
-    assert tuple(app.scene._joint_col.array[JOINT_INDEX["Rodout"]]) != pytest.approx(ORANGE)
+    assert tuple(app.scene.joints.rgb[JOINT_INDEX["Rodout"]]) != pytest.approx(ORANGE)
 
 
 def test_reset_restores_table2(app):
@@ -161,7 +161,7 @@ def test_hardpoint_mode_shows_the_metrics_of_the_pose(hp):
     assert M.HELP["camber_deg"] in hp.readout.value  # sign rule as the row's tooltip
     pose = solver.solve(hp.design, 20.0, 5.0)
     k = HARDPOINTS.joint_index["tie_outer"]
-    drawn = np.asarray(hp.scene._joint_pos.array[k], float) / HARDPOINTS.scale + hp.scene.center
+    drawn = np.asarray(hp.scene.joints.xyz[k], float) / HARDPOINTS.scale + hp.scene.center
     assert drawn == pytest.approx(pose.points["tie_outer"], abs=1e-3)
 
 
@@ -333,9 +333,37 @@ def test_no_object_sets_an_euler_rotation_and_the_floor_lies_flat(app, hp, mode)
     floor = np.asarray(scene._floor_pos.array, float)
     z = (scene.ground_z - scene.center[2]) * scene.layout.scale
     assert floor[:, 2] == pytest.approx(z, abs=1e-5)  # every floor line in the ground plane
-    joints = np.asarray(scene._joint_pos.array, float)
+    joints = np.asarray(scene.joints.xyz, float)
     assert joints[:, 2].min() >= z - 1e-5  # and under the linkage
     assert np.ptp(floor[:, 0]) > np.ptp(joints[:, 0]) and np.ptp(floor[:, 1]) > np.ptp(joints[:, 1])
+
+
+def test_joints_are_dots_of_the_links_shader_seen_from_every_view():
+    """Each joint is two very short segments from its point (a wide line's round end caps
+    draw a disc), in directions no view of either layout looks along, so one is drawn in
+    every view; colours per joint; no ``Points`` (its own shader program) in any scene."""
+    xyz = np.array([[0.0, 0.0, 0.0], [1.5, -2.0, 0.25]])
+    dots = Dots(xyz, [ORANGE, (0.0, 0.0, 1.0)], 14.0)
+    segs = np.asarray(dots.geometry.positions, float)
+    assert segs.shape == (4, 2, 3) and dots.xyz == pytest.approx(xyz)
+    assert segs[:, 0] == pytest.approx(np.repeat(xyz, 2, 0))
+    reach = segs[:, 1] - segs[:, 0]
+    assert np.linalg.norm(reach, axis=1) == pytest.approx(np.full(4, DOT_REACH), rel=1e-3)  # float32
+    for view in (*PAPER.views.values(), *HARDPOINTS.views.values()):
+        d = np.asarray(view) / np.linalg.norm(view)
+        assert np.linalg.norm(np.cross(reach[:2] / DOT_REACH, d), axis=1).max() > 0.5  # seen side-on enough
+    assert tuple(dots.rgb[0]) == pytest.approx(ORANGE) and np.asarray(dots.geometry.colors).shape == (4, 2, 3)
+    dots.move(xyz + 1.0)
+    assert dots.xyz == pytest.approx(xyz + 1.0)
+    dots.paint([(0.0, 1.0, 0.0)] * 2)
+    assert dots.rgb == pytest.approx(np.array([[0.0, 1.0, 0.0]] * 2))
+    assert dots.mesh.material.linewidth == 14.0 and dots.mesh.frustumCulled is False
+
+
+@pytest.mark.parametrize("mode", ["paper", "hardpoint"])
+def test_no_scene_draws_points(app, hp, mode):
+    scene = app.scene if mode == "paper" else hp.scene
+    assert not [o for o in _objects(scene.scene) if isinstance(o, three.Points)]
 
 
 def test_the_tyre_has_its_radius_width_and_contact_patch():
@@ -364,8 +392,8 @@ def test_overlays_show_the_steering_axis_instant_and_roll_centres(hp):
     assert svic[[0, 2]] == pytest.approx([float(met["svic_x_mm"]), float(met["svic_z_mm"])])
     rc = hp.scene.overlays["rc"].points[0]
     assert rc[1] == 0.0 and rc[2] - hp.scene.ground_z == pytest.approx(float(met["roll_center_z_mm"]))
-    assert hp.scene.overlays["rc"].lines.visible and hp.scene.overlays["ic"].dots.visible
-    sent = np.asarray(hp.scene.overlays["rc"]._pos.array, float)[0] / HARDPOINTS.scale + hp.scene.center
+    assert hp.scene.overlays["rc"].lines.visible and hp.scene.overlays["ic"].dots.mesh.visible
+    sent = np.asarray(hp.scene.overlays["rc"].dots.xyz, float)[0] / HARDPOINTS.scale + hp.scene.center
     assert sent == pytest.approx(rc, abs=1e-2)
 
 
@@ -390,7 +418,7 @@ def test_the_camera_is_fitted_again_when_the_design_changes(hp):
     for view in ("3D", "front", "side", "top"):
         hp.view_buttons.value = view
         assert _in_view(hp.scene, [pose.points[n] for n, _ in HARDPOINTS.joints]), view
-    drawn = np.asarray(hp.scene._joint_pos.array, float) / HARDPOINTS.scale + hp.scene.center
+    drawn = np.asarray(hp.scene.joints.xyz, float) / HARDPOINTS.scale + hp.scene.center
     assert drawn == pytest.approx(np.array([pose.points[n] for n, _ in HARDPOINTS.joints]), abs=1e-2)
 
 

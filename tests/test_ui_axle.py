@@ -22,11 +22,11 @@ def app():
 
 def _drawn(app, side: int, name: str) -> np.ndarray:
     k = side * len(_JOINTS) + [n for n, _ in _JOINTS].index(name)
-    return app.scene.to_mm(app.scene._joint_pos.array[k])
+    return app.scene.to_mm(app.scene.joints.xyz[k])
 
 
 def _drawn_rc(app) -> np.ndarray:
-    return app.scene.to_mm(app.scene._joint_pos.array[-1])
+    return app.scene.to_mm(app.scene.joints.xyz[-1])
 
 
 def _value(app, key):
@@ -140,7 +140,7 @@ def test_the_floor_is_the_rolled_ground_under_both_tyres(app, roll):
     assert colours == pytest.approx(np.tile(axle_mode.FLOOR_RGB, (2 * k, 1)), abs=1e-6)
     assert (segs - cl) @ n == pytest.approx(np.zeros(2 * k), abs=0.05)  # float32 scene, mm
     assert np.ptp(segs[:, 0]) > 1000.0 and np.ptp((segs - cl) @ (cr - cl)) > 0  # a field, not a line
-    joints = app.scene.to_mm(app.scene._joint_pos.array[:-1])
+    joints = app.scene.to_mm(app.scene.joints.xyz[:-1])
     assert ((joints - cl) @ n).min() > 0.0 if n[2] > 0 else ((joints - cl) @ n).max() < 0.0
     app.roll.value = 0.0
 

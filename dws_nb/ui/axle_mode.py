@@ -9,7 +9,7 @@ and the ground rolls, as in the core (CONVENTIONS.md, "Axle motions").
 
 The scene is drawn here with a small helper of its own, in the line-segment style of
 :mod:`dws_nb.ui.scene` (one ``LineSegments2`` for every link, wheel, the ground grid and
-the roll-centre lines; one ``Points`` for the joints): no object sets an Euler
+the roll-centre lines; one ``Dots`` for the joints): no object sets an Euler
 ``rotation`` (pythreejs issue 413), the camera is placed by a quaternion.
 """
 
@@ -31,7 +31,7 @@ from ..axle.sweep import axle_sweep
 from .controls import Looks, PlayControl, slider, slider_row, status_html, status_widget
 from .layout import mode_layout, tagged
 from .numfmt import fmt
-from .scene import FLOOR_RGB, GREY, HARDPOINTS, ORANGE
+from .scene import FLOOR_RGB, GREY, HARDPOINTS, ORANGE, Dots
 from .scene_geometry import look_at_quaternion, tyre_colors, tyre_segments
 
 #: Slider ranges and steps (mm, deg).
@@ -149,17 +149,11 @@ class AxleScene:
         self.links = three.LineSegmentsGeometry(positions=self._scene(segs), colors=cols)
         self.link_mesh = three.LineSegments2(self.links, three.LineMaterial(linewidth=4, vertexColors="VertexColors"))
         self.link_mesh.frustumCulled = False
-        self._joint_pos = three.BufferAttribute(array=self._scene(self._joints(pose, rc)))
-        colours = [c for _, c in _JOINTS] * 2 + [ORANGE]
-        self._joint_col = three.BufferAttribute(array=np.asarray(colours, dtype=np.float32))
-        self.joints = three.Points(three.BufferGeometry(attributes={"position": self._joint_pos,
-                                                                    "color": self._joint_col}),
-                                   three.PointsMaterial(size=12, sizeAttenuation=False, vertexColors="VertexColors"))
-        self.joints.frustumCulled = False
+        self.joints = Dots(self._scene(self._joints(pose, rc)), [c for _, c in _JOINTS] * 2 + [ORANGE], 12.0)
         self.camera = three.PerspectiveCamera(fov=40, aspect=width / height, near=0.05, far=200, up=(0, 0, 1))
         self.controls = three.OrbitControls(controlling=self.camera, target=(0.0, 0.0, 0.0))
-        self.scene = three.Scene(children=[self.link_mesh, self.joints, self.camera, three.AmbientLight(intensity=0.9)],
-                                 background="#f7f7f7")
+        self.scene = three.Scene(children=[self.link_mesh, self.joints.mesh, self.camera,
+                                           three.AmbientLight(intensity=0.9)], background="#f7f7f7")
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
                                        width=width, height=height, antialias=True)
         self.renderer.add_class("dws-scene")
@@ -198,7 +192,7 @@ class AxleScene:
         """Move the drawing to row 0 of ``pose`` with the roll centre at ``rc`` (mm, body axes)."""
         segs, _ = self._all(pose, rc)
         self.links.positions = self._scene(segs)
-        self._joint_pos.array = self._scene(self._joints(pose, rc))
+        self.joints.move(self._scene(self._joints(pose, rc)))
 
 
 def _figure(xlabel: str, ylabel: str, labels: list[str], colors: list[str], cls: str, title: str):

@@ -5,10 +5,11 @@ tie rod; joints as dots.  Where a loop cannot close, the open joint is bridged b
 orange segment and its two ends turn orange (the paper's Figure 3c,d, made explicit).
 
 Every link (and the tyre) is one segment of a single ``LineSegments2`` and every joint
-one vertex of a single ``Points`` object, so a pose update is two widget messages
-(BROWSER.md).  The floor is drawn by us as line segments in the ground plane: no object
-here sets an Euler ``rotation`` (pythreejs issue 413: the front-end sends the order back
-lower-cased and the kernel raises ``TraitError`` on every page load).  Axes are the
+a round dot of a second one (:class:`Dots`), so a pose update is two widget messages
+(BROWSER.md) and the page compiles one shader program for both.  The floor is drawn by
+us as line segments in the ground plane: no object here sets an Euler ``rotation``
+(pythreejs issue 413: the front-end sends the order back lower-cased and the kernel
+raises ``TraitError`` on every page load).  Axes are the
 model's, the camera's up is +z.  Overlays (steering axis, instant centres, roll centre)
 and the pinned "ghost" are separate objects, hidden until asked for.
 """
@@ -37,6 +38,8 @@ FLOOR_RGB = tuple(int(FLOOR[k:k + 2], 16) / 255.0 for k in (1, 3, 5))
 AXIS_COLOUR = (0.95, 0.6, 0.0)
 IC_COLOUR = (0.0, 0.45, 0.95)
 RC_COLOUR = (0.85, 0.0, 0.6)
+#: Joints are dots this many px across.
+JOINT_PX = 14.0
 #: The ghost of a pinned pose: drawn at this opacity.
 GHOST_OPACITY = 0.28
 #: The top views look down from this far off the vertical (tan of the tilt): exactly
@@ -143,6 +146,48 @@ def _lines(positions: np.ndarray, colour_pairs: np.ndarray, width: float, opacit
     return geometry, mesh
 
 
+#: A dot is two segments this short (scene units) from its point, in two directions no
+#: preset view looks along: a wide line's round end caps draw a disc, whatever the view
+#: (a segment seen end-on has no on-screen direction and is not drawn; the other one is).
+DOT_REACH = 1e-3
+_DOT_DIRS = DOT_REACH * np.array([[1.0, 2.0, 3.0], [3.0, -1.0, 2.0]]) / np.sqrt(14.0)
+
+
+class Dots:
+    """Points drawn as round dots ``px`` across: the links' ``LineSegments2`` shader (one
+    program fewer to compile at page load than a ``Points`` object) and a move is one
+    message (a ``BufferAttribute`` sends its version back to the kernel after each)."""
+
+    def __init__(self, xyz: np.ndarray, rgb: np.ndarray, px: float):
+        self.geometry, self.mesh = _lines(self._segments(xyz), self._pairs(rgb), px)
+
+    @staticmethod
+    def _segments(xyz) -> np.ndarray:
+        p = np.asarray(xyz, np.float32)[:, None, None, :]
+        return np.concatenate([np.broadcast_to(p, (len(p), 2, 1, 3)), p + _DOT_DIRS[None, :, None, :]],
+                              axis=2).reshape(-1, 2, 3).astype(np.float32)
+
+    @staticmethod
+    def _pairs(rgb) -> np.ndarray:
+        return np.repeat(np.asarray(rgb, np.float32), 4, axis=0).reshape(-1, 2, 3)
+
+    @property
+    def xyz(self) -> np.ndarray:
+        """The dots' points (scene units), one row each."""
+        return np.asarray(self.geometry.positions, np.float32)[::2, 0]
+
+    @property
+    def rgb(self) -> np.ndarray:
+        """The dots' colours (0..1), one row each."""
+        return np.asarray(self.geometry.colors, np.float32)[::2, 0]
+
+    def move(self, xyz) -> None:
+        self.geometry.positions = self._segments(xyz)
+
+    def paint(self, rgb) -> None:
+        self.geometry.colors = self._pairs(rgb)
+
+
 class _Overlay:
     """Segments plus points in one colour, an optional drawing: its objects are made (and
     added to the scene) the first time it is shown, so a page that never shows it has no
@@ -152,7 +197,7 @@ class _Overlay:
         self.colour = colour
         self.segments = np.zeros((n_segments, 2, 3))
         self.points = np.zeros((n_points, 3))
-        self.lines = self.dots = None
+        self.lines = self.dots = None  # the segments' mesh and the points' Dots, once shown
 
     @property
     def visible(self) -> bool:
@@ -168,26 +213,19 @@ class _Overlay:
         if on and self.lines is None:
             self.geometry, self.lines = _lines(self._scene(center, scale), np.full(
                 self.segments.shape, self.colour, np.float32), 3.0)
-            self._pos = three.BufferAttribute(array=((self.points - center) * scale).astype(np.float32))
-            self.dots = three.Points(three.BufferGeometry(attributes={"position": self._pos}),
-                                     three.PointsMaterial(size=12, sizeAttenuation=False, color=_hex(self.colour)))
-            self.dots.frustumCulled = False
-            scene.children = (*scene.children, self.lines, self.dots)
+            self.dots = Dots((self.points - center) * scale, np.full(self.points.shape, self.colour), 12.0)
+            scene.children = (*scene.children, self.lines, self.dots.mesh)
         elif on:
             self._send(center, scale)
         if self.lines is not None:
-            self.lines.visible = self.dots.visible = bool(on)
+            self.lines.visible = self.dots.mesh.visible = bool(on)
 
     def _scene(self, center, scale) -> np.ndarray:
         return ((self.segments - center) * scale).astype(np.float32)
 
     def _send(self, center, scale) -> None:
         self.geometry.positions = self._scene(center, scale)
-        self._pos.array = ((self.points - center) * scale).astype(np.float32)
-
-
-def _hex(c: Colour) -> str:
-    return "#" + "".join(f"{round(255 * v):02x}" for v in c)
+        self.dots.move((self.points - center) * scale)
 
 
 class SuspensionScene:
@@ -202,12 +240,7 @@ class SuspensionScene:
         self._fit_frame(points, tyre, ground_z)
         self._points, self._tyre, self._broken = dict(points), tyre, ()
         self.links, self.link_mesh = _lines(self._scene(_segments(layout, points, tyre)), _colors(layout), 5.0)
-        self._joint_pos = three.BufferAttribute(array=self._joints(points))
-        self._joint_col = three.BufferAttribute(array=joint_colors(layout))
-        self.joints = three.Points(
-            three.BufferGeometry(attributes={"position": self._joint_pos, "color": self._joint_col}),
-            three.PointsMaterial(size=14, sizeAttenuation=False, vertexColors="VertexColors"))
-        self.joints.frustumCulled = False
+        self.joints = Dots(self._joints(points), joint_colors(layout), JOINT_PX)
         self._ghost_model = _segments(layout, points, tyre)
         self.ghost = self.ghost_mesh = None  # made when first pinned
         self.overlays = {"axis": _Overlay(1, 1, AXIS_COLOUR), "ic": _Overlay(2, 2, IC_COLOUR),
@@ -228,7 +261,7 @@ class SuspensionScene:
         self.camera = three.PerspectiveCamera(fov=FOV_DEG, aspect=width / height, near=0.05, far=400, up=(0, 0, 1))
         self.controls = three.OrbitControls(controlling=self.camera, target=(0.0, 0.0, 0.0))
         self.scene = three.Scene(
-            children=[floor, self.link_mesh, self.joints, self.axes, *self.labels,
+            children=[floor, self.link_mesh, self.joints.mesh, self.axes, *self.labels,
                       self.camera, three.AmbientLight(intensity=0.9), three.HemisphereLight(intensity=0.4)],
             background="#f7f7f7")
         self.renderer = three.Renderer(camera=self.camera, scene=self.scene, controls=[self.controls],
@@ -300,10 +333,10 @@ class SuspensionScene:
         """Move the linkage to ``points``; ``broken`` joints (pairs of names) turn orange."""
         self._points, self._tyre = dict(points), tyre
         self.links.positions = self._scene(_segments(self.layout, points, tyre))
-        self._joint_pos.array = self._joints(points)
+        self.joints.move(self._joints(points))
         names = tuple((a, b) for a, b, *_ in broken)
         if names != self._broken:
-            self._joint_col.array = joint_colors(self.layout, broken)
+            self.joints.paint(joint_colors(self.layout, broken))
             self._broken = names
         low, high = (points[n] for n in self.layout.axis)
         seg = steering_axis_segment(low, high, self.ground_z)
@@ -331,4 +364,5 @@ class SuspensionScene:
             self.ghost_mesh.visible = bool(on)
 
 
-__all__ = ["FLOOR_LINES", "HARDPOINTS", "PAPER", "Layout", "SuspensionScene", "joint_colors", "look_at_quaternion"]
+__all__ = ["FLOOR_LINES", "HARDPOINTS", "PAPER", "Dots", "Layout", "SuspensionScene", "joint_colors",
+           "look_at_quaternion"]
