@@ -34,6 +34,12 @@ pythreejs renderer (a line), with one bqplot figure, and of the app, each throug
 serve`` (same template, preload list and pool), interleaved round by round; medians of the
 page's clock and of the browser's CPU seconds.
 
+    python benchmarks/bench_app.py --trace 3
+
+says where a cold load's time goes: a Chrome trace of each load (DevTools protocol), the
+main thread's busy time before and after the websocket, its longest tasks and the scripts
+whose evaluation took longest (the tracing itself slows the page by 10-20 %).
+
     python benchmarks/bench_app.py --record-preload
 
 records the scripts a cold page asks for (served without preload links) into the list that
@@ -234,6 +240,70 @@ def floor(rounds: int) -> None:
               f"{wall}; browser CPU {_median(ls, 'cpu'):.2f} s (each shown: {each})")
 
 
+TRACE_CATEGORIES = "devtools.timeline,v8,v8.execute,loading,toplevel,blink.user_timing"
+
+
+def _main_thread(events) -> tuple[float, list[dict]]:
+    """(navigation start in us, the renderer main thread's top-level tasks) of a trace: the
+    thread that started the navigation to the app (not the first, blank page's)."""
+    nav = max((e for e in events if e["name"] == "navigationStart"
+               and (e.get("args", {}).get("data") or {}).get("documentLoaderURL", "").startswith("http")),
+              key=lambda e: e["ts"])
+    t0, main = nav["ts"], (nav["pid"], nav["tid"])
+    tasks, end = [], 0.0
+    for e in sorted((e for e in events if (e["pid"], e["tid"]) == main and e.get("ph") == "X" and "dur" in e),
+                    key=lambda e: e["ts"]):
+        if e["ts"] >= end:
+            tasks.append(e)
+            end = e["ts"] + e["dur"]
+    return t0, tasks
+
+
+def traced_load(pw, url: str) -> None:
+    """One cold load under a Chrome trace: where the main thread's time went, printed."""
+    with browser(1440, 900, pw=pw) as ctx:
+        page = ctx.pages[0] if ctx.pages else ctx.new_page()
+        cdp = ctx.new_cdp_session(page)
+        events, done = [], []
+        cdp.on("Tracing.dataCollected", lambda e: events.extend(e["value"]))
+        cdp.on("Tracing.tracingComplete", lambda e: done.append(True))
+        cdp.send("Tracing.start", {"categories": TRACE_CATEGORIES, "transferMode": "ReportEvents"})
+        wall = open_app(page, url)
+        times = page_times(page)
+        cdp.send("Tracing.end")
+        while not done:
+            page.wait_for_timeout(100)
+    t0, tasks = _main_thread(events)
+    socket, scene = times["socket"] * 1e3, times["scene"] * 1e3
+
+    def ms(e):  # an event's start, ms after navigation start
+        return (e["ts"] - t0) / 1e3
+
+    def busy(a, b):
+        return sum(max(0.0, min(ms(e) + e["dur"] / 1e3, b) - max(ms(e), a)) for e in tasks)
+
+    print(f"load: driver {wall:.2f} s, page: websocket {socket:.0f} ms, linkage shown {scene:.0f} ms; main thread busy "
+          f"{busy(0, socket):.0f} of the {socket:.0f} ms before the websocket, {busy(socket, scene):.0f} of the "
+          f"{scene - socket:.0f} ms after it")
+    evals = {}
+    for e in events:
+        if e["name"] == "EvaluateScript" and "dur" in e and ms(e) < scene:
+            key = (e.get("args", {}).get("data") or {}).get("url", "").rsplit("/", 1)[-1].split("?")[0]
+            evals[key] = evals.get(key, 0.0) + e["dur"] / 1e3
+    top = sorted(evals.items(), key=lambda kv: -kv[1])[:8]
+    print("  scripts evaluated longest (ms): " + ", ".join(f"{k} {v:.0f}" for k, v in top))
+    longest = sorted((e for e in tasks if ms(e) < scene), key=lambda e: -e["dur"])[:8]
+    print("  longest tasks (start ms +ms): " + ", ".join(f"{ms(e):.0f} +{e['dur'] / 1e3:.0f}"
+                                                         for e in sorted(longest, key=ms)))
+
+
+def trace(loads: int) -> None:
+    with voila_server() as (url, log), playwright_session() as pw:
+        for k in range(loads):
+            quiet_pools([(log, k + 1)])
+            traced_load(pw, url)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=30)
@@ -241,12 +311,16 @@ def main() -> None:
     ap.add_argument("--record-preload", action="store_true", help="record the scripts to preload, then stop")
     ap.add_argument("--cold", type=int, default=5, help="cold page loads (fresh profiles) for the median")
     ap.add_argument("--floor", type=int, metavar="ROUNDS", help="measure the stack's floor pages, then stop")
+    ap.add_argument("--trace", type=int, metavar="LOADS", help="say where cold loads' time goes, then stop")
     args = ap.parse_args()
     if args.record_preload:
         record_preload()
         return
     if args.floor:
         floor(args.floor)
+        return
+    if args.trace:
+        trace(args.trace)
         return
     with voila_server() as (url, log), playwright_session() as pw:
         wait_for_pool(log)
