@@ -322,6 +322,7 @@ def main() -> None:
     if args.trace:
         trace(args.trace)
         return
+    load_before = psutil.getloadavg()[0]
     with voila_server() as (url, log), playwright_session() as pw:
         wait_for_pool(log)
         time.sleep(3)  # the pool's kernel has run the notebook
@@ -384,6 +385,8 @@ def main() -> None:
           f"(the front-end's own boot), linkage shown {_median(colds, 'scene'):.2f} s, whole page (sliders, readout, "
           f"curves) {_median(colds, 'ready'):.2f} s" + (f"; the browser's CPU time for a cold load (all its processes) "
                                                       f"{_median(colds[1:], 'cpu'):.2f} s" if colds[1:] else ""))
+    print(f"  the machine's load average (1 min) {load_before:.2f} at the start, {psutil.getloadavg()[0]:.2f} at the "
+          f"end (the clocks above grow with it; compare with --floor run at the same time)")
 
 
 if __name__ == "__main__":
