@@ -422,6 +422,16 @@ def test_the_camera_is_fitted_again_when_the_design_changes(hp):
     assert drawn == pytest.approx(np.array([pose.points[n] for n, _ in HARDPOINTS.joints]), abs=1e-2)
 
 
+def test_the_pinned_curves_are_made_when_first_pinned_under_the_live_ones():
+    fresh = PaperExplorer()
+    assert fresh.reference is None and fresh.figure.marks == [fresh.shade, fresh.curves, fresh.marker]
+    fresh.pin_button.value = True
+    assert fresh.figure.marks == [fresh.shade, fresh.reference, fresh.curves, fresh.marker]
+    assert fresh.reference.scales == fresh.curves.scales and fresh.reference.visible
+    fresh.pin_button.value = False
+    assert not fresh.reference.visible and len(fresh.figure.marks) == 4
+
+
 def test_pin_keeps_a_ghost_and_dashed_curves_in_both_tabs(app, hp):
     app.pin_button.value = True
     ghost = np.asarray(app.scene.ghost.positions).copy()

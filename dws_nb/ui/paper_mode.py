@@ -138,12 +138,11 @@ class PaperExplorer:
                               stroke_width=0, interpolation="step-after")
         self.curves = bq.Lines(x=CURVE_BETA, y=np.full((6, CURVE_BETA.size), np.nan), scales={"x": xs, "y": ys},
                                colors=CURVE_COLORS, labels=list(paper.UNKNOWNS))
-        self.reference = bq.Lines(x=CURVE_BETA, y=np.zeros((6, CURVE_BETA.size)), scales={"x": xs, "y": ys},
-                                  colors=CURVE_COLORS, line_style="dashed", opacities=[0.7] * 6, visible=False)
+        self.reference = None  # the pinned curves, dashed: made when first pinned (a hidden mark costs at page load)
         self.marker = bq.Lines(x=[-0.4, -0.4], y=[-math.pi, math.pi], scales={"x": xs, "y": ys},
                                colors=["#555555"], line_style="dashed")
         self.figure = tagged(bq.Figure(
-            marks=[self.shade, self.reference, self.curves, self.marker],
+            marks=[self.shade, self.curves, self.marker],
             axes=[bq.Axis(scale=xs, label="beta (rad)"), bq.Axis(scale=ys, side="left", label="unknown (rad)")],
             title="Unknowns over beta (shaded: no assembly)",
             fig_margin={"top": 40, "bottom": 40, "left": 55, "right": 10},
@@ -163,10 +162,15 @@ class PaperExplorer:
     def pin(self, on: bool) -> None:
         """Pin (or unpin) the pose and curves on screen as the reference to compare with."""
         self.scene.pin(on)
-        with self.reference.hold_sync():
-            if on:
-                self.reference.y = self.curves.y
-            self.reference.visible = bool(on and self.curves.visible)
+        if on and self.reference is None:
+            self.reference = bq.Lines(x=CURVE_BETA, y=self.curves.y, scales=self.curves.scales, colors=CURVE_COLORS,
+                                      line_style="dashed", opacities=[0.7] * 6, visible=self.curves.visible)
+            self.figure.marks = [self.shade, self.reference, self.curves, self.marker]  # under the live curves
+        elif self.reference is not None:
+            with self.reference.hold_sync():
+                if on:
+                    self.reference.y = self.curves.y
+                self.reference.visible = bool(on and self.curves.visible)
 
     def _show_tornado(self) -> None:
         if self.tornado is None:
