@@ -139,8 +139,13 @@ class _Array:
     minimum = staticmethod(np.minimum)
     where = staticmethod(np.where)
     not_ = staticmethod(np.logical_not)
-    any = staticmethod(np.any)
     is_array = True
+
+    @staticmethod
+    def any(x) -> bool:
+        """Whether any element holds (``ndarray.any``: a third of ``np.any``'s time on small
+        arrays); a Python bool or number (from scalar parameters) as ``bool``."""
+        return bool(x.any()) if isinstance(x, (np.ndarray, np.generic)) else bool(x)
 
     @staticmethod
     def hypot(x, y):
@@ -203,7 +208,11 @@ class _Array:
 
     @staticmethod
     def div(a, b, default):
+        """``a / b``, or ``default`` where ``b == 0``; ``a / b`` as it is where no divisor
+        is 0 (the common case: the same values in a third of the time)."""
         zero = b == 0.0
+        if isinstance(zero, np.ndarray) and not zero.any():
+            return a / b
         return np.where(zero, default, a / np.where(zero, 1.0, b))
 
     @staticmethod
