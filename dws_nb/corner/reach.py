@@ -99,6 +99,8 @@ DIP_STEPS = 12
 SCALAR_BELOW = 12
 #: ... and poses evaluated one by one below this count.
 SCALAR_POSES = 16
+#: Poses evaluated one by one remembered per design (:func:`_scalar_pose`); emptied when full.
+POSE_MEMO = 256
 #: Reaches cached per design (racks); the cache is emptied when full.
 CACHE_RACKS = 4096
 #: Racks whose reaches are found in one vectorised block...
@@ -126,7 +128,8 @@ def _condition(o, m: _Model, kind: int, A, E, rack, xi):
         return _upper_margin(o, m, th)
     if kind == _TIE:
         return _tie_margin(o, m, th, rack)
-    return _kinematics(o, m, th, rack)["vWz"] * (2.0 * abs(E - A) * (1.0 - xi))
+    vz = _kinematics(o, m, th, rack)["vWz"] if o.is_array else _scalar_pose(m, th, rack)[1]
+    return vz * (2.0 * abs(E - A) * (1.0 - xi))
 
 
 def _batch(m: _Model, kind: int, A: Array, E: Array, rack: Array, step, *args: Array):
@@ -423,13 +426,26 @@ def _poses(m: _Model, theta: Array, racks: Array) -> tuple[Array, Array, Array, 
     loop's gap (mm) and the travel (mm) at these angles and racks (1-D): one by one in Python
     floats when they are few (below :data:`SCALAR_POSES`), else vectorised."""
     if theta.size < SCALAR_POSES:
-        ks = [_kinematics(V.SCALAR, m, t, r) for t, r in zip(theta.tolist(), racks.tolist())]
-        z0 = m.W0[2]
-        return (np.array([k["margin_t"] for k in ks]), np.array([k["vWz"] for k in ks]),
-                np.array([k["gap_u"] for k in ks]), np.array([k["W"][2] - z0 for k in ks]))
+        poses = [_scalar_pose(m, t, r) for t, r in zip(theta.tolist(), racks.tolist())]
+        return tuple(np.array([p[j] for p in poses]) for j in range(4))
     with np.errstate(divide="ignore", invalid="ignore"):
         k = _kinematics(V.ARRAY, m, theta, racks)
     return k["margin_t"], k["vWz"], k["gap_u"], k["W"][2] - m.W0[2]
+
+
+def _scalar_pose(m: _Model, theta: float, rack: float) -> tuple[float, float, float, float]:
+    """:func:`_poses` at one angle and rack, in Python floats, remembered per model (at most
+    :data:`POSE_MEMO` of them): an arc's end is where its root or its stretch sampled again
+    last evaluated the pose, and :func:`_sides` needs it there once more."""
+    memo = m.samples.setdefault("poses", {})
+    got = memo.get((theta, rack))
+    if got is None:
+        k = _kinematics(V.SCALAR, m, theta, rack)
+        got = (k["margin_t"], k["vWz"], k["gap_u"], k["W"][2] - m.W0[2])
+        if len(memo) >= POSE_MEMO:
+            memo.clear()
+        memo[(theta, rack)] = got
+    return got
 
 
 def _sides(m: _Model, racks: Array) -> dict:
