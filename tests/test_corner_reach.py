@@ -114,3 +114,38 @@ def test_the_ends_found_on_random_designs_are_roots_of_their_conditions():
                     continue
                 checked[kind] += 1
     assert min(checked.values()) >= 5, checked
+
+
+def test_remembered_poses_are_the_poses_and_leave_every_reach_as_without_them(monkeypatch):
+    """Random designs (those of the reach check) at several racks, one rack at a time (the
+    ends' roots and the stretches sampled again run in Python floats, their poses remembered
+    per model): every remembered pose is what the kernel gives there, and each reach equals,
+    bit for bit, the reach found with nothing remembered."""
+    def plain(m, theta, rack):
+        k = K._kinematics(V.SCALAR, m, theta, rack)
+        return k["margin_t"], k["vWz"], k["gap_u"], k["W"][2] - m.W0[2]
+
+    designs = _random_designs(12)
+    found = []
+    for name, d in designs:
+        m = _fresh(d)
+        for frac in (-1.2, 0.0, 0.6):
+            row = RE.reach_at(m, frac * D.PRESET_RANGES[name]["rack_mm"][1])
+            found.append({k: np.array(row[k]) for k in RE._ROW_KEYS})
+        memo = m.samples["poses"]
+        assert 0 < len(memo) <= RE.POSE_MEMO
+        for (theta, rack), pose in memo.items():
+            assert pose == plain(m, theta, rack)
+    monkeypatch.setattr(RE, "_scalar_pose", plain)
+    got = []
+    for name, d in designs:
+        m = _fresh(d)
+        for frac in (-1.2, 0.0, 0.6):
+            row = RE.reach_at(m, frac * D.PRESET_RANGES[name]["rack_mm"][1])
+            got.append({k: np.array(row[k]) for k in RE._ROW_KEYS})
+        assert "poses" not in m.samples
+    for g, w in zip(got, found):
+        for k in RE._ROW_KEYS:
+            assert g[k].dtype == w[k].dtype and np.array_equal(g[k], w[k], equal_nan=True), k
+            if g[k].dtype == np.float64:
+                assert np.array_equal(np.nan_to_num(g[k]).view(np.int64), np.nan_to_num(w[k]).view(np.int64)), k

@@ -60,3 +60,25 @@ def test_update_of_values_shared_by_every_element_stays_scalar():
     assert state == (2.0, 3) and count == 1
     state, count = _ops.ARRAY.update(state, count, True, (5.0, 4), None)
     assert state == (2.0, 3) and count == 2
+
+
+def test_div_is_the_plain_where_definition_bit_for_bit_with_or_without_zero_divisors():
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=200)
+    for b in (rng.normal(size=200), np.where(rng.uniform(size=200) < 0.1, 0.0, rng.normal(size=200)),
+              np.array([0.0, -0.0, np.nan, np.inf, 1e-310, -2.0])):
+        for num in (a[:b.size], 1.0, a[:1]):
+            for default in (0.0, 0.5, math.nan):
+                with np.errstate(invalid="ignore", over="ignore"):
+                    got = _ops.ARRAY.div(num, b, default)
+                    want = np.where(b == 0.0, default, num / np.where(b == 0.0, 1.0, b))
+                assert got.shape == want.shape and got.dtype == want.dtype
+                assert np.array_equal(got.view(np.int64), want.view(np.int64))  # the same bits, NaNs and zeros' signs too
+    assert _ops.ARRAY.div(1.0, 0.0, 0.5) == 0.5 and _ops.ARRAY.div(1.0, 4.0, 0.5) == 0.25  # parameters shared by all
+
+
+def test_any_of_arrays_and_of_values_shared_by_every_element():
+    for x, want in ((np.array([False, True]), True), (np.zeros((2, 3), bool), False), (np.bool_(True), True),
+                    (True, True), (False, False), (0.0, False), (2.5, True)):
+        got = _ops.ARRAY.any(x)
+        assert got is want
