@@ -243,12 +243,19 @@ def floor(rounds: int) -> None:
 TRACE_CATEGORIES = "devtools.timeline,v8,v8.execute,loading,toplevel,blink.user_timing"
 
 
+#: How long to wait for Chromium to hand over a trace (s).
+TRACE_WAIT_S = 60.0
+
+
 def _main_thread(events) -> tuple[float, list[dict]]:
     """(navigation start in us, the renderer main thread's top-level tasks) of a trace: the
     thread that started the navigation to the app (not the first, blank page's)."""
-    nav = max((e for e in events if e["name"] == "navigationStart"
-               and (e.get("args", {}).get("data") or {}).get("documentLoaderURL", "").startswith("http")),
-              key=lambda e: e["ts"])
+    navs = [e for e in events if e["name"] == "navigationStart"
+            and (e.get("args", {}).get("data") or {}).get("documentLoaderURL", "").startswith("http")]
+    if not navs:
+        raise SystemExit("the trace holds no navigation to the app (navigationStart of an http page): "
+                         "is TRACE_CATEGORIES still what this Chromium records?")
+    nav = max(navs, key=lambda e: e["ts"])
     t0, main = nav["ts"], (nav["pid"], nav["tid"])
     tasks, end = [], 0.0
     for e in sorted((e for e in events if (e["pid"], e["tid"]) == main and e.get("ph") == "X" and "dur" in e),
@@ -271,7 +278,10 @@ def traced_load(pw, url: str) -> None:
         wall = open_app(page, url)
         times = page_times(page)
         cdp.send("Tracing.end")
+        deadline = time.monotonic() + TRACE_WAIT_S
         while not done:
+            if time.monotonic() > deadline:
+                raise SystemExit(f"Chromium did not finish the trace within {TRACE_WAIT_S:g} s")
             page.wait_for_timeout(100)
     t0, tasks = _main_thread(events)
     socket, scene = times["socket"] * 1e3, times["scene"] * 1e3

@@ -1,8 +1,8 @@
 """Blocks of one array computation on several cores: forked worker processes, shared memory.
 
 Threads do not pay for the paper solver's blocks: the Python between two numpy calls
-holds the GIL, and on 8192-element blocks the hand-offs cost more than a second core
-gives (measured: two threads solve slower than one).  Processes do not share a GIL, so
+holds the GIL, and on blocks of ``paper.solve.CHUNK`` elements the hand-offs cost more than a
+second core gives (measured: two threads solve slower than one).  Processes do not share a GIL, so
 :func:`run_blocks` forks ``workers - 1`` children and takes a share itself; each solves
 its blocks (every ``workers``-th, so a sweep's cheap and dear stretches are shared out)
 and writes its slices of the outputs, which :func:`shared_empty` placed in one anonymous

@@ -488,15 +488,13 @@ def test_masked_quotients_equal_the_guarded_division_bit_for_bit(i, monkeypatch)
         for k in w:
             a, b = np.asarray(g[k]), np.asarray(w[k])
             assert np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b)), k
+            assert not np.isinf(a).any(), k  # a plain quotient's inf never leaks past its mask
 
 
 def test_reasons_and_notes_of_a_two_dimensional_pose_grid_are_those_of_its_rows():
     """``compute`` takes poses of any shape (``solve(d, T2d, R2d)``): the reasons are the union
     over every element (it raised TypeError on a 2-D grid), each element's note its own."""
-    a = np.array([0.0, math.cos(math.radians(1.5)), math.sin(math.radians(1.5))])
-    d = corner(lca_front=[200.0, 300.0, 150.0], lca_rear=[-200.0, 300.0, 150.0], lca_outer=[0.0, 700.0, 150.0],
-               uca_front=[150.0, 300.0, 450.0], uca_rear=[-200.0, 300.0, 450.0], uca_outer=[0.0, 700.0, 450.0],
-               spindle_point=np.array([0.0, 760.0, 300.0]) - 60.0 * a)  # parallel arms: IC at infinity
+    d = _masked_quotient_designs()[0]  # parallel arms: the instant centre at infinity
     T, R = np.meshgrid([-20.0, 0.0, 300.0], [-10.0, 10.0], indexing="ij")  # 300 mm: beyond the reach
     grid = M.compute(S.solve(d, T, R))
     flat = M.compute(S.solve(d, T.ravel(), R.ravel()))

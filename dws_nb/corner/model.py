@@ -96,7 +96,8 @@ class _Model:
     C0: V.Vec  # design contact patch; the ground is z = C0_z
     upper: tuple = ()  # the upper loop's interval about the design angle (reach.upper_run)
     reaches: dict = field(default_factory=dict)  # rack (mm) -> its reach (reach.reach), filled on use
-    samples: dict = field(default_factory=dict)  # the reach's rack-independent samples (reach._side_samples), on use
+    samples: dict = field(default_factory=dict)  # the reach's rack-independent samples (reach._side_samples)
+    # and its "poses" memo of one-by-one poses (reach._scalar_pose), filled on use
 
     @property
     def design(self) -> Design:

@@ -31,7 +31,6 @@ A test checks that the two agree on 100,000 random parameter sets and the singul
 
 from __future__ import annotations
 
-from itertools import chain
 import math
 from typing import Mapping, NamedTuple
 
@@ -534,13 +533,6 @@ def _residual(o, pts: Mapping[str, V.Vec]):
     (u0, u1, u2), (a0, a1, a2) = pts["UprightU"], pts["UCAout"]
     (s0, s1, s2), (r0, r1, r2) = pts["UprightS"], pts["Rodout"]
     return o.amax(abs(u0 - a0), abs(u1 - a1), abs(u2 - a2), abs(s0 - r0), abs(s1 - r1), abs(s2 - r2))
-
-
-def _points_array(pts: Mapping[str, V.Vec]) -> dict[str, Array]:
-    """Points of one pose (Python-float components) as read-only arrays ``(3,)`` (rows of one block)."""
-    block = np.fromiter(chain.from_iterable(pts.values()), np.float64, 3 * len(pts)).reshape(-1, 3)
-    block.setflags(write=False)
-    return dict(zip(pts, block))
 
 
 def _principal(angle):

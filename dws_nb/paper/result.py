@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from .. import _ops as V
 from .._status import STATUS_INFEASIBLE, STATUS_OK, STATUS_SINGULAR, StatusMixin
-from .kernel import _FULL_TURN, _candidates, _forward, _kernel, _points_array, _principal, _residual
+from .kernel import _FULL_TURN, _candidates, _kernel, _principal
 from .scalar import points as scalar_points, residual as scalar_residual
 from .model import CLOSE_TOL, DOMAIN, DOMAIN_TOL, LENGTH_TOL, POINTS, TOGGLE_TOL, UNKNOWNS
 
@@ -177,8 +177,7 @@ class PaperSolution(StatusMixin):
     @_once
     def solutions(self) -> tuple[Assembly, ...]:
         """Every solution inside the domain (scalar input), in enumeration order."""
-        if self._found is None:
-            self._require_scalar("solutions")
+        self._require_scalar("solutions")
         return tuple([self._solution(*found) for found in self._found])
 
     @property
@@ -215,8 +214,7 @@ class PaperSolution(StatusMixin):
             return Display(self._assembly(int(np.argmax(closes))).points, ())
         d = self.diagnostics
         iu = 0 if d["gap_U"] > CLOSE_TOL else _upper_root(self.all_unknowns, d["gap_S"])[0]
-        unknowns = {n: float(v) for n, v in zip(UNKNOWNS, _principal(self.all_unknowns[iu * 8]))}
-        pts = _points_array(_forward(V.SCALAR, self.params, unknowns))
+        pts = _packed(scalar_points(self.params, tuple(float(v) for v in _principal(self.all_unknowns[iu * 8]))))
         broken = tuple((a, b, float(np.linalg.norm(pts[a] - pts[b])))
                        for a, b in (("UCAout", "UprightU"), ("Rodout", "UprightS"))
                        if np.linalg.norm(pts[a] - pts[b]) > CLOSE_TOL)
@@ -235,10 +233,10 @@ class PaperSolution(StatusMixin):
         """Candidate ``k`` of the reference enumeration (scalar result, outside the domain) as an
         :class:`Assembly` with principal angles."""
         kern = self._kernel
-        unknowns = dict(zip(UNKNOWNS, (float(_principal(v)) for v in kern["cands"][k])))
-        pts = _forward(V.SCALAR, self.params, unknowns)
+        values = tuple(float(_principal(v)) for v in kern["cands"][k])
+        flat = scalar_points(self.params, values)
         toggle = kern["loop_U"].margin <= TOGGLE_TOL or kern["loops_S"][k // 8].margin <= TOGGLE_TOL
-        return Assembly(unknowns, _points_array(pts), _residual(V.SCALAR, pts), False, bool(toggle),
+        return Assembly(dict(zip(UNKNOWNS, values)), _packed(flat), scalar_residual(flat), False, bool(toggle),
                         bool(kern["gimbals"][k // 4]))
 
 

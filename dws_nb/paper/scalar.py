@@ -68,7 +68,9 @@ _UU, _UO, _US, _RO = (3 * POINTS.index(n) for n in ("UprightU", "UCAout", "Uprig
 
 def solve(p: Mapping[str, float], ref: tuple) -> dict:
     """What ``kernel._solve(ops.SCALAR, p, ref)`` returns, for Python-float parameters ``p``:
-    :func:`solve_flat`'s values by name, the points as ``name -> (x, y, z)``."""
+    :func:`solve_flat`'s values by name, the points as ``name -> (x, y, z)``.  The form in
+    which tests/test_paper_scalar.py holds this kernel to the ops kernel bit for bit;
+    ``solve_paper`` runs :func:`solve_flat`."""
     out = dict(zip(KEYS, solve_flat(p, ref)))
     flat = out["points"]
     out["points"] = {n: flat[3 * i:3 * i + 3] for i, n in enumerate(POINTS)}

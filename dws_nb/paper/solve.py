@@ -189,7 +189,9 @@ def _reference(previous, shape: tuple) -> tuple:
 
 def _plain_angles(previous: dict) -> tuple | None:
     """The six angles of a dict of plain floats that :func:`_preference` takes as they are
-    (NaN -> 0), or None if any is missing or needs its checks."""
+    (NaN -> 0), or None if any is missing or needs its checks (:func:`_preference` and the
+    number door are the definition; the two loops here are its fast spelling for six
+    floats, held to it by test_the_fast_check_of_a_previous_dict_takes_what_the_full_check_takes)."""
     try:
         angles = _get_unknowns(previous)
     except KeyError:
