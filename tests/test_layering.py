@@ -5,7 +5,7 @@ import sys
 
 CORE = ["dws_nb", "dws_nb.geometry", "dws_nb.paper", "dws_nb.paper.model", "dws_nb.paper.kernel",
         "dws_nb.paper.result", "dws_nb.paper.solve", "dws_nb.paper.scalar", "dws_nb._parallel", "dws_nb.corner.design", "dws_nb.corner.model",
-        "dws_nb.corner.kinematics", "dws_nb.corner.solve", "dws_nb.corner.result", "dws_nb.corner.metrics",
+        "dws_nb.corner.kinematics", "dws_nb.corner.reach", "dws_nb.corner.beyond", "dws_nb.corner.solve", "dws_nb.corner.result", "dws_nb.corner.metrics",
         "dws_nb.corner.sweep", "dws_nb.corner.from_paper", "dws_nb.jsonfile", "dws_nb.cli", "dws_nb.exercises", "dws_nb.exercises.paper_tasks", "dws_nb.exercises.corner_tasks",
         "dws_nb.axle", "dws_nb.axle.model", "dws_nb.axle.solve", "dws_nb.axle.metrics", "dws_nb.axle.sweep"]
 

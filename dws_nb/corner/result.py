@@ -14,7 +14,7 @@ from .._status import STATUS_OK, STATUS_SINGULAR, StatusMixin
 from .design import Design, POINT_NAMES, DAMPER_POINT_NAMES
 from .kinematics import _EXTREMUM, _HALF_TURN, _NONE, _TIE, _UPPER, _kinematics
 from .model import MAX_STEPS, TOGGLE_TOL_MM, _Model, model
-from .reach import beyond
+from .beyond import beyond
 
 Array = NDArray[np.float64]
 
