@@ -125,24 +125,24 @@ def test_remembered_poses_are_the_poses_and_leave_every_reach_as_without_them(mo
         k = K._kinematics(V.SCALAR, m, theta, rack)
         return k["margin_t"], k["vWz"], k["gap_u"], k["W"][2] - m.W0[2]
 
+    def reaches(designs):  # each design's reaches at three racks, and its model
+        for name, d in designs:
+            m = _fresh(d)
+            rows = [RE.reach_at(m, frac * D.PRESET_RANGES[name]["rack_mm"][1]) for frac in (-1.2, 0.0, 0.6)]
+            yield m, [{k: np.array(row[k]) for k in RE._ROW_KEYS} for row in rows]
+
     designs = _random_designs(12)
     found = []
-    for name, d in designs:
-        m = _fresh(d)
-        for frac in (-1.2, 0.0, 0.6):
-            row = RE.reach_at(m, frac * D.PRESET_RANGES[name]["rack_mm"][1])
-            found.append({k: np.array(row[k]) for k in RE._ROW_KEYS})
+    for m, rows in reaches(designs):
+        found.extend(rows)
         memo = m.samples["poses"]
         assert 0 < len(memo) <= RE.POSE_MEMO
         for (theta, rack), pose in memo.items():
             assert pose == plain(m, theta, rack)
     monkeypatch.setattr(RE, "_scalar_pose", plain)
     got = []
-    for name, d in designs:
-        m = _fresh(d)
-        for frac in (-1.2, 0.0, 0.6):
-            row = RE.reach_at(m, frac * D.PRESET_RANGES[name]["rack_mm"][1])
-            got.append({k: np.array(row[k]) for k in RE._ROW_KEYS})
+    for m, rows in reaches(designs):
+        got.extend(rows)
         assert "poses" not in m.samples
     for g, w in zip(got, found):
         for k in RE._ROW_KEYS:

@@ -164,17 +164,21 @@ def test_any_parameter_can_be_an_array_and_shapes_broadcast():
     assert len(r.message) == 6
 
 
-def test_parameters_broadcast_with_a_previous_per_element_choose_per_element():
-    # every parameter one value (stride-0 views), the preference not: each element's choice
-    # follows its own row, as a scalar solve with that row does
+def _two_solutions():
+    """A random parameter set (seeded) with at least two in-domain solutions, and its solve."""
     rng = np.random.default_rng(5)
     for _ in range(300):
         ov = _random_params(rng, 0.04)
         r = dws_nb.solve_paper(**ov)
         if r.n_solutions > 1:
-            break
-    else:
-        pytest.fail("no parameter set with two in-domain solutions")
+            return ov, r
+    pytest.fail("no parameter set with two in-domain solutions")
+
+
+def test_parameters_broadcast_with_a_previous_per_element_choose_per_element():
+    # every parameter one value (stride-0 views), the preference not: each element's choice
+    # follows its own row, as a scalar solve with that row does
+    ov, r = _two_solutions()
     rows = np.array([_as_vector(a.unknowns) for a in r.solutions] + [[np.nan] * 6])
     views = {k: np.broadcast_to(v, (len(rows),)) for k, v in ov.items()}
     got = dws_nb.solve_paper(**views, previous=rows)
@@ -186,14 +190,7 @@ def test_parameters_broadcast_with_a_previous_per_element_choose_per_element():
 
 
 def test_continuity_follows_the_previous_solution():
-    rng = np.random.default_rng(5)
-    for _ in range(300):
-        ov = _random_params(rng, 0.04)
-        r = dws_nb.solve_paper(**ov)
-        if r.n_solutions > 1:
-            break
-    else:
-        pytest.fail("no parameter set with two in-domain solutions")
+    ov, r = _two_solutions()
     sols = r.solutions
     for a in sols:
         again = dws_nb.solve_paper(**ov, previous=a.unknowns)
