@@ -63,7 +63,7 @@ import psutil
 from dws_nb.cli import PRELOAD_LIST
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from app_harness import (browser, drag_slider, fresh_solve_mismatch, open_app, page_times,  # noqa: E402
+from app_harness import (APP_PARTS, browser, drag_slider, fresh_solve_mismatch, open_app, page_times,  # noqa: E402
                          playwright_session, random_key_moves, settle_ms, voila_server, wait_for_pool)
 
 TARGETS = {"paper_readout": 40, "paper_canvas": 50, "hp_table": 60, "hp_curves": 100, "drag_settle": 150, "cold": 2.0,
@@ -182,7 +182,7 @@ def browser_cpu_s(profile: str) -> float:
     return total
 
 
-def cold_load(pw, url: str, parts=("scene", "readout", "sliders", "curves")) -> dict[str, float]:
+def cold_load(pw, url: str, parts=APP_PARTS) -> dict[str, float]:
     """One cold page load (a fresh browser profile, the pool's kernel pre-heated): the driver's
     wall clock to the drawn canvas (``wall``, only with a scene), the page's own times, and the
     browser's CPU seconds from navigation to the end of them (``cpu``)."""
@@ -227,8 +227,7 @@ def floor(rounds: int) -> None:
         for _ in range(rounds):
             for name, (_, part) in FLOOR_PAGES.items():
                 quiet_pools((servers[n][1], f) for n, f in fills.items())
-                loads[name].append(cold_load(pw, servers[name][0], (part,) if part else
-                                             ("scene", "readout", "sliders", "curves")))
+                loads[name].append(cold_load(pw, servers[name][0], (part,) if part else APP_PARTS))
                 fills[name] += 1
     print(f"cold page loads through dws-nb serve, median of {rounds} (interleaved), seconds after navigation start:")
     for name, (_, part) in FLOOR_PAGES.items():

@@ -236,7 +236,11 @@ def open_app(page, url: str, timeout_ms: float = 60_000) -> float:
 QUIET_MS = 500
 
 
-def page_times(page, parts: tuple[str, ...] = ("scene", "readout", "sliders", "curves"),
+#: The parts of the app's page that FRAME_PROBE times (all of them shown: the whole page).
+APP_PARTS = ("scene", "readout", "sliders", "curves")
+
+
+def page_times(page, parts: tuple[str, ...] = APP_PARTS,
                timeout_ms: float = 60_000) -> dict[str, float]:
     """Seconds after navigation start (the page's clock, :data:`FRAME_PROBE`) of the frame that
     first showed each of ``parts``, ``"ready"`` (all of them), ``"answers"`` (the end of the long
